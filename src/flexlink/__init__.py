@@ -1,0 +1,53 @@
+"""flexlink: dynamics of mechanisms with elastic links (finite elements + Kane's method, JAX).
+
+Public API::
+
+    from flexlink import Mechanism, RigidBody, ElasticLink, RevoluteJoint, simulate
+"""
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+
+def _enable_compilation_cache():
+    """Persistent XLA compilation cache (FLEXLINK_CACHE_DIR, default ~/.cache/flexlink/jax;
+    FLEXLINK_CACHE_DIR=off disables it): a second run of the same model structure loads the
+    compiled program instead of compiling again."""
+    import os
+
+    path = os.environ.get("FLEXLINK_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache",
+                                                             "flexlink", "jax"))
+    if path.lower() in ("off", "none", "0", ""):
+        return
+    try:
+        os.makedirs(path, exist_ok=True)
+        jax.config.update("jax_compilation_cache_dir", path)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    except (OSError, AttributeError):  # read-only home or an old jax: run without the cache
+        pass
+
+
+_enable_compilation_cache()
+
+from . import drives  # noqa: E402
+from .analyses.modes import ModalResult, modes  # noqa: E402
+from .analyses.simulate import simulate  # noqa: E402
+from .analyses.static import StaticSolution, solve_static  # noqa: E402
+from .drives import ConstantSpeed, Harmonic, Prescribed, SmoothStep, SpinUp  # noqa: E402
+from .errors import ModelError, Problem, SimulationError  # noqa: E402
+from .integrators.generalized_alpha import GeneralizedAlpha  # noqa: E402
+from .model import Model  # noqa: E402
+from .results.solution import Solution  # noqa: E402
+from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  # noqa: E402
+                   PointLoad, PrismaticJoint, RevoluteJoint, RigidBody, SliderJoint)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
+    "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError", "PointLoad", "Prescribed",
+    "PrismaticJoint", "Problem", "RevoluteJoint", "RigidBody", "SimulationError", "SliderJoint",
+    "SmoothStep", "Solution", "SpinUp", "StaticSolution", "drives", "modes", "simulate",
+    "solve_static",
+]

@@ -1,0 +1,1 @@
+"""Analyses: one entry point each (simulate, solve_static, modes)."""

@@ -1,0 +1,146 @@
+"""Transient simulation: generalized-α over [t0, t_end] in one jitted scan (chunked)."""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..errors import ModelError, Problem, SimulationError
+from ..integrators.generalized_alpha import (NON_FINITE, OK, GeneralizedAlpha, Matrix, State,
+                                             initial_state, step_with_retry)
+from ..model.model import Model
+from ..results.solution import Solution
+
+
+CHUNK_BLOCKS = 512
+
+
+class _Carry(eqx.Module):
+    st: State
+    mat: Matrix
+    code: jax.Array
+    fail_t: jax.Array
+    fail_res: jax.Array
+    fail_it: jax.Array
+
+
+def _check_settings(t0, t_end, dt, save_every):
+    problems = []
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        problems.append(Problem("simulation", f"dt must be a finite number > 0, got {dt!r}",
+                                "give the time step in s, e.g. dt=1e-3"))
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > t0):
+        problems.append(Problem("simulation", f"t_end must be > t0 = {t0}, got {t_end!r}",
+                                "give the end time in s"))
+    if not (isinstance(save_every, int) and save_every >= 1):
+        problems.append(Problem("simulation", f"save_every must be an integer ≥ 1, got "
+                                f"{save_every!r}", "save every k-th step with k ≥ 1"))
+    if problems:
+        raise ModelError(problems)
+
+
+@eqx.filter_jit
+def _run_chunk(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active,
+               n_blocks: int, save_every: int):
+    """Run n_blocks × save_every steps; steps past n_active (a traced count) are skipped, so
+    the compiled chunk does not depend on the run length."""
+
+    def one(c, i):
+        def advance(c):
+            st, mat, code, it, rn = step_with_retry(model, integ, c.st, h, c.mat)
+            bad = code != OK
+            st = jax.tree_util.tree_map(lambda a, b: jnp.where(bad, a, b), c.st, st)
+            return _Carry(st, mat, code, jnp.where(bad, c.st.t + h, c.fail_t),
+                          jnp.where(bad, rn, c.fail_res), jnp.where(bad, it, c.fail_it)), it
+
+        def frozen(c):
+            return c, jnp.asarray(0)
+
+        c2, it = jax.lax.cond((c.code == OK) & (i < n_active), advance, frozen, c)
+        return c2, it
+
+    def block(c, b):
+        c, its = jax.lax.scan(one, c, b * save_every + jnp.arange(save_every))
+        s = c.st
+        return c, (s.t, s.q, s.qd, s.qdd, s.lam, jnp.sum(its))
+
+    return jax.lax.scan(block, carry, jnp.arange(n_blocks))
+
+
+def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAlpha | None = None,
+             t0: float = 0.0, q0=None, qd0=None, save_every: int = 1, chunks: int = 1,
+             progress: Callable[[float, int], None] | None = None,
+             raise_on_failure: bool = True) -> Solution:
+    """Integrate the equations of motion from t0 to t_end with step dt.
+
+    Args:
+        model: a compiled `Model`.
+        t_end, dt: end time and time step [s].
+        integrator: `GeneralizedAlpha` settings (default ρ∞ = 0.9, modified Newton).
+        t0: start time [s]; q0, qd0: full initial coordinates/speeds (default: the model's).
+        save_every: keep every k-th step in the results.
+        chunks: run the scan in this many pieces (for progress reporting; results identical).
+        progress: called after each chunk with (t, steps done).
+        raise_on_failure: raise `SimulationError` if a step fails (else the Solution carries the
+            failure and the states up to it).
+    Returns:
+        A `Solution` with the saved states (the initial state first).
+    """
+    _check_settings(t0, t_end, dt, save_every)
+    integ = integrator or GeneralizedAlpha()
+    n_steps = int(round((t_end - t0) / dt))
+    n_steps -= n_steps % save_every
+    q0 = model.p.q0 if q0 is None else jnp.asarray(q0, dtype=float)
+    qd0 = model.p.qd0 if qd0 is None else jnp.asarray(qd0, dtype=float)
+    st = _initial(model, jnp.asarray(t0, dtype=float), q0, qd0)
+    nx = len(model.top.free) + model.top.n_constraints
+    mat = Matrix(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32), jnp.asarray(0.0))
+    carry = _Carry(st, mat, jnp.asarray(OK), jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0))
+    blocks = n_steps // save_every
+    per_chunk = max(1, -(-blocks // max(chunks, 1)))
+    # a fixed chunk size keeps one compiled program for every run length
+    chunk_blocks = CHUNK_BLOCKS
+    outs = []
+    done = 0
+    h = jnp.asarray(dt, dtype=float)
+    while done < n_steps:
+        nb = min(per_chunk, chunk_blocks, (n_steps - done) // save_every)
+        left = jnp.asarray(nb * save_every)
+        carry, out = _run_chunk(model, integ, carry, h, left, chunk_blocks, save_every)
+        outs.append(tuple(np.asarray(o)[:nb] for o in out))
+        done += nb * save_every
+        if progress is not None:
+            progress(float(carry.st.t), done)
+    cat = [np.concatenate([o[k] for o in outs]) if outs else None for k in range(6)]
+    t = np.concatenate([[float(st.t)], cat[0]]) if outs else np.asarray([float(st.t)])
+
+    def stack(k, first):
+        return np.concatenate([np.asarray(first)[None], cat[k]]) if outs else \
+            np.asarray(first)[None]
+
+    sol = Solution(model=model, t=t, q=stack(1, st.q), qd=stack(2, st.qd), qdd=stack(3, st.qdd),
+                   lam=stack(4, st.lam), newton_iterations=cat[5] if outs else np.zeros(0),
+                   steps=done, dt=dt, code=int(carry.code), integrator=integ)
+    if int(carry.code) != OK:
+        n_ok = int(np.searchsorted(t, float(carry.fail_t) - 0.5 * dt))
+        sol = sol.truncated(n_ok)
+        sol.failure = SimulationError(
+            "the Newton iteration did not converge" if int(carry.code) != NON_FINITE
+            else "the iteration produced non-finite values (NaN or inf)",
+            time=float(carry.fail_t), residual=float(carry.fail_res),
+            iterations=int(carry.fail_it),
+            remedy=f"reduce dt (now {dt:g} s; {integ.max_halvings} halvings were tried), "
+                   "raise max_iter, add damping (rho_inf < 1), or check the model for a "
+                   "singular configuration")
+        if raise_on_failure:
+            raise sol.failure
+    return sol
+
+
+@eqx.filter_jit
+def _initial(model, t0, q0, qd0):
+    return initial_state(model, t0, q0, qd0)

@@ -1,0 +1,1 @@
+"""Finite elements and body kernels: each written for ONE element and vmapped over all."""

@@ -1,0 +1,68 @@
+"""Errors that flexlink raises at its boundary.
+
+Every error names the model item involved and says how to fix the problem; a `ModelError`
+collects *all* problems of a model at once instead of stopping at the first.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem found in a model.
+
+    Attributes:
+        item: name of the model item (body, link, joint, drive, ...) the problem is about.
+        message: what is wrong: what was expected and what was given.
+        fix: how to fix it.
+    """
+
+    item: str
+    message: str
+    fix: str
+
+    def __str__(self) -> str:
+        return f"{self.item}: {self.message} -> fix: {self.fix}"
+
+
+class FlexlinkError(Exception):
+    """Base class of all errors raised by flexlink."""
+
+
+class ModelError(FlexlinkError, ValueError):
+    """A model that cannot be built; `problems` lists every problem found, each naming its item."""
+
+    def __init__(self, problems: list[Problem]):
+        self.problems = list(problems)
+        lines = "\n".join(f"  - {p}" for p in self.problems)
+        super().__init__(f"{len(self.problems)} problem(s) in the model:\n{lines}")
+
+
+class SimulationError(FlexlinkError, RuntimeError):
+    """An analysis that could not be completed (Newton did not converge, singular configuration...).
+
+    Attributes:
+        time: simulated time [s] at which it failed (None for time-independent analyses).
+        residual: norm of the residual at the last iteration.
+        iterations: Newton iterations done in the last attempt.
+        remedy: what to change.
+    """
+
+    def __init__(self, message: str, *, time: float | None = None, residual: float | None = None,
+                 iterations: int | None = None, remedy: str = ""):
+        self.time = time
+        self.residual = residual
+        self.iterations = iterations
+        self.remedy = remedy
+        parts = [message]
+        if time is not None:
+            parts.append(f"at t = {time:.6g} s")
+        if residual is not None:
+            parts.append(f"residual = {residual:.3e}")
+        if iterations is not None:
+            parts.append(f"after {iterations} Newton iterations")
+        text = ", ".join(parts)
+        if remedy:
+            text += f". What to change: {remedy}"
+        super().__init__(text)

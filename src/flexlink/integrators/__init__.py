@@ -1,0 +1,1 @@
+"""Time integrators and the Newton solver they share."""

@@ -1,0 +1,1 @@
+"""Kane's method: kinematics of the chain, partial velocities, generalized forces, residual."""

@@ -1,0 +1,1 @@
+"""Results: solutions with outputs by name."""

@@ -1,0 +1,136 @@
+"""A transient solution and its outputs by name."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..kane.constraints import constraint_jacobian, constraints
+from ..kane.kinematics import body_poses, nodal_vector, point_position
+from ..model.model import Model
+from ..model.names import parse_node
+
+
+@dataclass
+class Solution:
+    """Saved states of a transient run.
+
+    Attributes:
+        t (n_s,) [s]; q, qd, qdd (n_s, n_full): full coordinates, speeds, accelerations;
+        lam (n_s, n_c): constraint multipliers; newton_iterations (n_s − 1,) per saved block;
+        steps: steps taken; dt [s]; code: 0 = completed; failure: the SimulationError if not.
+    """
+
+    model: Model
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    lam: np.ndarray
+    newton_iterations: np.ndarray
+    steps: int
+    dt: float
+    code: int = 0
+    integrator: Any = None
+    failure: Exception | None = None
+    extra: dict = field(default_factory=dict)
+
+    def truncated(self, n: int) -> "Solution":
+        """The first n saved states."""
+        return replace(self, t=self.t[:n], q=self.q[:n], qd=self.qd[:n], qdd=self.qdd[:n],
+                       lam=self.lam[:n], newton_iterations=self.newton_iterations[:max(n - 1, 0)])
+
+    @property
+    def newton_mean(self) -> float:
+        """Mean Newton iterations per step."""
+        return float(np.sum(self.newton_iterations)) / max(self.steps, 1)
+
+    # --- joints ------------------------------------------------------------------------------
+    def joint(self, name: str):
+        """(coordinate, speed, acceleration) of joint `name` over time [rad or m, /s, /s²]."""
+        j = self.model.names.joint(name)
+        c = self.model.top.joints[j].coord
+        if c < 0:
+            raise KeyError(f"joint {name!r} has no coordinate (clamp, slider or cut joint)")
+        return self.q[:, c], self.qd[:, c], self.qdd[:, c]
+
+    def drive_force(self, name: str):
+        """Generalized force the drive of joint `name` must apply over time [N m or N]
+        (inverse dynamics: τ = r + Γᵀλ on the prescribed coordinate)."""
+        j = self.model.names.joint(name)
+        c = self.model.top.joints[j].coord
+        if c not in self.model.top.prescribed:
+            raise KeyError(f"joint {name!r} is not driven")
+        tau = _drive_forces(self.model, jnp.asarray(self.t), jnp.asarray(self.q),
+                            jnp.asarray(self.qd), jnp.asarray(self.qdd), jnp.asarray(self.lam))
+        return np.asarray(tau[:, c])
+
+    # --- places ------------------------------------------------------------------------------
+    def node_displacement(self, link: str, at: str = "tip"):
+        """Link-frame elastic coordinates (u_x, u_y, θ) of a node, (n_s, 3) [m, m, rad].
+
+        u_x is axial, u_y transverse, in the link frame (its reference condition: tangent or
+        chord, see `ElasticLink.reference`)."""
+        lk = self.model.top.links[self.model.names.link(link)]
+        k = parse_node(at, lk.n_elem)
+        if k is None:
+            raise KeyError(f"{at!r} is not a node of link {link!r}")
+        nodes = jax.vmap(lambda q: nodal_vector(self.model, q))(jnp.asarray(self.q))
+        return np.asarray(nodes[:, lk.node0 + k])
+
+    def position(self, body: str, at="tip" ):
+        """Ground-frame position (n_s, 2) [m] of a place on a body or link."""
+        b, node, pt = _place_index(self.model, body, at)
+        f = jax.jit(jax.vmap(lambda q: point_position(self.model, q, b, node, pt)))
+        return np.asarray(f(jnp.asarray(self.q)))
+
+    def pose(self, body: str):
+        """Ground pose (x, y, α) (n_s, 3) of a body's frame (a link's frame for links)."""
+        b = self.model.names.body(body)
+        return np.asarray(jax.vmap(lambda q: body_poses(self.model, q))(jnp.asarray(self.q))[:, b])
+
+    def constraint_drift(self):
+        """max |g(q)| over the saved states [m or rad] of the loop-closing constraints."""
+        if self.model.top.n_constraints == 0:
+            return 0.0
+        g = jax.jit(jax.vmap(lambda q: constraints(self.model, q)))(jnp.asarray(self.q))
+        return float(jnp.max(jnp.abs(g)))
+
+    def energy(self):
+        """(kinetic, strain, gravity potential) energy over time [J]."""
+        from ..analyses.energy import energies
+        e = jax.jit(jax.vmap(lambda q, qd: energies(self.model, q, qd)))(
+            jnp.asarray(self.q), jnp.asarray(self.qd))
+        return tuple(np.asarray(x) for x in e)
+
+
+def _place_index(model: Model, body: str, at):
+    if body == "ground":
+        return -1, -1, jnp.asarray(at, dtype=float)
+    b = model.names.body(body)
+    if model.names.is_link(body):
+        lk = model.top.links[model.names.link(body)]
+        k = parse_node(at, lk.n_elem)
+        if k is None:
+            raise KeyError(f"{at!r} is not a node of link {body!r}")
+        return b, lk.node0 + k, jnp.zeros(2)
+    if isinstance(at, str):
+        return b, -1, jnp.asarray(model.names.point(body, at), dtype=float)
+    return b, -1, jnp.asarray(at, dtype=float)
+
+
+@eqx.filter_jit
+def _drive_forces(model, t, q, qd, qdd, lam):
+    from ..kane.residual import residual
+
+    def one(t_, q_, qd_, qdd_, l_):
+        r = residual(model, q_, qd_, qdd_, t_)
+        if model.top.n_constraints:
+            r = r + constraint_jacobian(model, q_).T @ l_
+        return r
+
+    return jax.vmap(one)(t, q, qd, qdd, lam)

@@ -1,0 +1,231 @@
+"""The human-facing description of a mechanism: named items in SI units.
+
+Items are immutable pydantic models; a `Mechanism` collects them and `Mechanism.compile()`
+turns them into a numerical `Model` (see `flexlink.model`). All range and reference checks are
+done at compile time and reported together in one `ModelError`.
+
+Where an item attaches to a body, `at` selects the place:
+- ground: a point ``(x, y)`` [m];
+- a rigid body: a named point of the body or a point ``(x, y)`` in its frame [m];
+- an elastic link: ``"root"``, ``"tip"``, ``"mid"`` (the middle node; needs an even number of
+  elements) or ``"node K"`` (K counted from 0 at the root).
+"""
+from __future__ import annotations
+
+from typing import Any, Callable, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .drives import AbstractDrive
+
+Point = tuple[float, float]
+At = Union[str, Point]
+
+
+class _Item(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
+    name: str
+
+
+class RigidBody(_Item):
+    """A rigid body.
+
+    Args:
+        name: unique name.
+        mass: [kg] (> 0; a massless body is allowed with mass 0 only if it has inertia 0 too and
+            carries no free coordinate of its own).
+        inertia: centroidal moment of inertia [kg m²] (≥ 0).
+        com: centre of mass in the body frame [m].
+        points: named points in the body frame [m], usable as joint and load places.
+    """
+
+    mass: float
+    inertia: float = 0.0
+    com: Point = (0.0, 0.0)
+    points: dict[str, Point] = Field(default_factory=dict)
+
+
+class ElasticLink(_Item):
+    """A straight elastic link meshed into `elements` 2D Euler–Bernoulli beam elements along the
+    x axis of its link frame, from the root (x = 0) to the tip (x = length).
+
+    Section: either E [Pa], density [kg/m³], area A [m²] and second moment I [m⁴], or directly
+    EA [N], EI [N m²] and mass_per_length ρA [kg/m]. `fibre_distance` c [m] (extreme fibre from
+    the neutral axis) is used for fibre stresses.
+
+    reference: reference condition of the elastic field (what the joint coordinates carry):
+        'tangent' — u = v = θ = 0 at the root (link frame tangent to the beam at the root);
+        'chord'   — u = v = 0 at the root and v = 0 at the tip (link frame along the chord).
+    rayleigh_alpha [1/s], rayleigh_beta [s]: damping C = α M + β K of the elastic motion.
+    """
+
+    length: float
+    elements: int = 8
+    E: float | None = None
+    density: float | None = None
+    A: float | None = None
+    I: float | None = None
+    EA: float | None = None
+    EI: float | None = None
+    mass_per_length: float | None = None
+    fibre_distance: float | None = None
+    reference: Literal["tangent", "chord"] = "tangent"
+    rayleigh_alpha: float = 0.0
+    rayleigh_beta: float = 0.0
+
+    def section(self) -> dict[str, float | None]:
+        """Resolved EA [N], EI [N m²], ρA [kg/m] (None where not determinable)."""
+        ea = self.EA if self.EA is not None else (
+            self.E * self.A if self.E is not None and self.A is not None else None)
+        ei = self.EI if self.EI is not None else (
+            self.E * self.I if self.E is not None and self.I is not None else None)
+        rho_a = self.mass_per_length if self.mass_per_length is not None else (
+            self.density * self.A if self.density is not None and self.A is not None else None)
+        return {"EA": ea, "EI": ei, "rhoA": rho_a}
+
+
+class _Joint(_Item):
+    parent: str
+    child: str
+    parent_at: At = (0.0, 0.0)
+    child_at: At = (0.0, 0.0)
+    parent_angle: float = 0.0
+    cut: bool = False
+
+
+class RevoluteJoint(_Joint):
+    """A pin. Its coordinate is the angle [rad] of the child frame relative to the parent
+    attachment frame (rotated by `parent_angle`).
+
+    drive: a prescribed motion (`flexlink.drives`); without it the joint is free, starting at
+        `angle` with speed `speed` [rad/s].
+    cut: force this joint to be a loop-closing (cut) joint; a joint whose child is already
+        placed by another joint is a cut joint automatically.
+    """
+
+    drive: AbstractDrive | None = None
+    angle: float = 0.0
+    speed: float = 0.0
+
+
+class PrismaticJoint(_Joint):
+    """A slider along the axis at `axis_angle` [rad] in the parent attachment frame; its
+    coordinate is the displacement [m] along it. The child keeps the parent frame's orientation
+    plus `angle` [rad]."""
+
+    drive: AbstractDrive | None = None
+    axis_angle: float = 0.0
+    position: float = 0.0
+    speed: float = 0.0
+    angle: float = 0.0
+
+
+class ClampJoint(_Joint):
+    """A rigid connection: the child frame is fixed to the parent attachment frame, rotated by
+    `angle` [rad]."""
+
+    angle: float = 0.0
+
+
+class SliderJoint(_Joint):
+    """Loop-closing point-on-line joint: the child point stays on the line through the parent
+    point along `axis_angle` [rad] (parent frame); rotation is free. Always a cut joint."""
+
+    axis_angle: float = 0.0
+
+
+Joint = Union[RevoluteJoint, PrismaticJoint, ClampJoint, SliderJoint]
+
+
+class JointDrive(_Item):
+    """Prescribes the motion of joint `joint` by a drive law (the same as giving the joint a
+    `drive=`); a joint may have only one drive."""
+
+    joint: str
+    law: AbstractDrive
+
+
+class JointLoad(_Item):
+    """A generalized force on a free joint: torque [N m] (revolute) or force [N] (prismatic),
+    given by ``fn(t, q, qd)`` with the joint's coordinate and speed (Python API only), and/or a
+    spring-damper ``−stiffness (q − rest) − damping q̇``, and/or a PD controller tracking a drive
+    law: ``kp (θ_ref − q) + kd (θ̇_ref − q̇)``."""
+
+    joint: str
+    fn: Callable[[Any, Any, Any], Any] | None = None
+    stiffness: float = 0.0
+    damping: float = 0.0
+    rest: float = 0.0
+    kp: float = 0.0
+    kd: float = 0.0
+    target: AbstractDrive | None = None
+
+
+class PointLoad(_Item):
+    """A force [N] at a place of a body (see module doc for `at`), constant or ``fn(t)`` → (2,),
+    in the ground frame (`frame='ground'`) or following the body/node (`frame='body'`)."""
+
+    body: str
+    at: At = (0.0, 0.0)
+    force: Point = (0.0, 0.0)
+    fn: Callable[[Any], Any] | None = None
+    frame: Literal["ground", "body"] = "ground"
+
+
+Item = Union[RigidBody, ElasticLink, RevoluteJoint, PrismaticJoint, ClampJoint, SliderJoint,
+             JointDrive, JointLoad, PointLoad]
+
+
+class Mechanism:
+    """Collects the items of a planar mechanism; `compile()` makes the numerical model.
+
+    Args:
+        name: a name for the model.
+        gravity: gravitational acceleration vector [m/s²] in the ground frame.
+
+    Example::
+
+        m = Mechanism("pendulum", gravity=(0, -9.81))
+        m.add(RigidBody(name="bob", mass=1.0, com=(1.0, 0.0)))
+        m.add(RevoluteJoint(name="pin", parent="ground", child="bob"))
+        model = m.compile(formulation="rigid")
+    """
+
+    def __init__(self, name: str = "mechanism", gravity: Point = (0.0, 0.0)):
+        self.name = name
+        self.gravity = tuple(gravity)
+        self.items: list[Item] = []
+
+    def add(self, *items: Item) -> "Mechanism":
+        """Add items (bodies, links, joints, loads); returns self for chaining."""
+        self.items.extend(items)
+        return self
+
+    def of_type(self, cls) -> list:
+        """The items of one type, in the order they were added."""
+        return [it for it in self.items if isinstance(it, cls)]
+
+    def item(self, name: str):
+        """The item called `name` (KeyError if none)."""
+        for it in self.items:
+            if it.name == name:
+                return it
+        raise KeyError(name)
+
+    def replace(self, name: str, **changes) -> "Mechanism":
+        """A copy of the mechanism with item `name` changed (pydantic `model_copy(update=...)`)."""
+        new = Mechanism(self.name, self.gravity)
+        new.items = [it.model_copy(update=changes) if it.name == name else it for it in self.items]
+        return new
+
+    def compile(self, formulation: str = "coupled"):
+        """Validate every item and build the numerical `Model`.
+
+        formulation: 'coupled' (default: full coupling of rigid and elastic motion), 'simplified'
+            (the paper's eq 19), 'linear' (linear strain: no geometric stiffening), or 'rigid'
+            (elastic coordinates removed).
+        Raises ModelError listing every problem.
+        """
+        from .model.compile import compile_mechanism
+
+        return compile_mechanism(self, formulation=formulation)
