@@ -144,3 +144,24 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
 @eqx.filter_jit
 def _initial(model, t0, q0, qd0):
     return initial_state(model, t0, q0, qd0)
+
+
+def trajectory(model: Model, dt, n_steps: int, *, integrator: GeneralizedAlpha | None = None,
+               t0=0.0, q0=None, qd0=None):
+    """Pure, differentiable transient run: (t (n_steps+1,), q (n_steps+1, n_full), code).
+
+    Traceable by `jax.jvp`/`jax.jit`/`jax.vmap` (forward mode: physical parameters inside
+    `model` may carry tangents). `code` is 0 when every step converged.
+    """
+    integ = integrator or GeneralizedAlpha()
+    q0 = model.p.q0 if q0 is None else q0
+    qd0 = model.p.qd0 if qd0 is None else qd0
+    st = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0)
+    nx = len(model.top.free) + model.top.n_constraints
+    mat = Matrix(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32), jnp.asarray(0.0))
+    carry = _Carry(st, mat, jnp.asarray(OK), jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0))
+    carry, out = _run_chunk.__wrapped__(model, integ, carry, jnp.asarray(dt, dtype=float),
+                                        jnp.asarray(n_steps), n_steps, 1)
+    t = jnp.concatenate([st.t[None], out[0]])
+    q = jnp.concatenate([st.q[None], out[1]])
+    return t, q, carry.code

@@ -1,0 +1,191 @@
+"""Run a bundled benchmark case and report accuracy and cost (DESIGN §7)."""
+from __future__ import annotations
+
+import resource
+import time
+import tomllib
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+CASES = ("spin_up_beam", "rotating_cantilever_frequencies", "slider_crank_flexible")
+
+
+def load_case(name: str) -> dict:
+    """The parsed benchmark file `name`.toml bundled with flexlink."""
+    if name not in CASES:
+        raise KeyError(f"unknown benchmark case {name!r}; known: {', '.join(CASES)}")
+    text = resources.files("flexlink.benchmarks").joinpath(f"{name}.toml").read_text()
+    return tomllib.loads(text)
+
+
+def _apply_overrides(case: dict, overrides: dict[str, float]) -> tuple[dict, dict, bool]:
+    params = dict(case.get("parameters", {}))
+    drive = dict(case.get("drive", {}))
+    own = True
+    for key, value in overrides.items():
+        if key in params:
+            own = own and params[key] == value
+            params[key] = value
+        elif key in drive:
+            if key != "t_end":
+                own = own and drive[key] == value
+            drive[key] = value
+        else:
+            known = ", ".join(list(params) + list(drive))
+            raise KeyError(f"--set {key}: not a parameter of this case (known: {known})")
+    return params, drive, own
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _extremes(rec: dict, name: str, t: np.ndarray, y: np.ndarray):
+    i, j = int(np.argmin(y)), int(np.argmax(y))
+    rec[f"{name}_min"], rec[f"{name}_argmin_t"] = float(y[i]), float(t[i])
+    rec[f"{name}_max"], rec[f"{name}_argmax_t"] = float(y[j]), float(t[j])
+
+
+def _errors(rec: dict, name: str, x: np.ndarray, y: np.ndarray, x_ref, y_ref):
+    x_ref, y_ref = np.asarray(x_ref, float), np.asarray(y_ref, float)
+    keep = (x_ref >= x[0]) & (x_ref <= x[-1])
+    if not np.any(keep):
+        return
+    err = np.abs(np.interp(x_ref[keep], x, y) - y_ref[keep])
+    rec[f"{name}_max_abs_error"] = float(np.max(err))
+    rec[f"{name}_max_rel_error"] = float(np.max(err) / np.max(np.abs(y_ref)))
+
+
+def run_case(name: str, *, elements: int | None = None, dt: float | None = None,
+             overrides: dict[str, float] | None = None, formulation: str = "coupled",
+             series: bool = False, integrator=None) -> dict[str, Any]:
+    """Run benchmark `name`; returns the record of DESIGN §7 (and 'series' when asked)."""
+    case = load_case(name)
+    params, drive, own = _apply_overrides(case, overrides or {})
+    fn = {"spin_up_beam": _spin_up, "rotating_cantilever_frequencies": _rotating,
+          "slider_crank_flexible": _slider_crank}[name]
+    rec = fn(case, params, drive, own, elements, dt, formulation, integrator)
+    rec["peak_rss_mb"] = _peak_rss_mb()
+    if not series:
+        rec.pop("series", None)
+    return rec
+
+
+def _timed_simulation(model, t_end, dt, integrator):
+    from ..analyses.simulate import simulate
+
+    t0 = time.perf_counter()
+    simulate(model, min(t_end, 2 * dt), dt, integrator=integrator)   # compile (and warm up)
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sol = simulate(model, t_end, dt, integrator=integrator, raise_on_failure=False)
+    run_s = time.perf_counter() - t0
+    return sol, compile_s, run_s
+
+
+def _base(name, model, sol, elements, dt, compile_s, run_s, formulation):
+    rec = {"case": name, "code": "flexlink", "formulation": formulation, "elements": elements,
+           "dt": dt, "dofs": model.top.n_full, "steps": sol.steps, "compile_s": compile_s,
+           "run_s": run_s, "us_per_step": run_s / max(sol.steps, 1) * 1e6,
+           "newton_mean": sol.newton_mean, "completed": sol.failure is None}
+    if sol.failure is not None:
+        rec["failure"] = str(sol.failure)
+    return rec
+
+
+def _spin_up(case, params, drive, own, elements, dt, formulation, integrator):
+    from ..library.spin_up_beam import spin_up_beam
+
+    n_el = elements or 8
+    dt = dt or 1e-3
+    mech = spin_up_beam(**params, spin_up_time_Ts=drive["spin_up_time_Ts"],
+                        final_speed_ws=drive["final_speed_ws"], elements=n_el)
+    model = mech.compile(formulation=formulation)
+    sol, compile_s, run_s = _timed_simulation(model, drive["t_end"], dt, integrator)
+    rec = _base(case["name"], model, sol, n_el, dt, compile_s, run_s, formulation)
+    tip = sol.node_displacement("beam", "tip")
+    out = {"tip_axial_displacement": tip[:, 0], "tip_transverse_displacement": tip[:, 1]}
+    ref = np.asarray(case["reference"]["series"], dtype=float)
+    for k, (key, y) in enumerate(out.items()):
+        _extremes(rec, key, sol.t, y)
+        if own:
+            _errors(rec, key, sol.t, y, ref[:, 0], ref[:, k + 1])
+    rec["tolerance_relative"] = case["reference"]["tolerance_relative"]
+    rec["series"] = {"t": sol.t.tolist(), **{k: v.tolist() for k, v in out.items()}}
+    return rec
+
+
+def _rotating(case, params, drive, own, elements, dt, formulation, integrator):
+    from ..analyses.modes import modes
+    from ..library.basic import spinning_beam
+
+    n_el = elements or 16
+    ref = case["reference"]
+    cols = ref["columns"]
+    rows = np.asarray(ref["rows"], dtype=float)
+    L, EI, rhoA = params["length"], params["bending_stiffness_EI"], params["mass_per_length"]
+    T = np.sqrt(rhoA * L**4 / EI)
+    t0 = time.perf_counter()
+    res = {"gamma": [], "chord1": [], "chord2": [], "chord1_no_gyro": [], "chord2_no_gyro": []}
+    compile_s = None
+    model = None
+    for gamma in rows[:, 0]:
+        model = spinning_beam(length=L, EA=params["axial_stiffness_EA"], EI=EI,
+                              mass_per_length=rhoA, speed=gamma / T,
+                              elements=n_el).compile(formulation=formulation)
+        with_g = modes(model, 0.0, gyroscopic=True)
+        no_g = modes(model, 0.0, gyroscopic=False)
+        if compile_s is None:
+            compile_s = time.perf_counter() - t0
+        res["gamma"].append(float(gamma))
+        res["chord1"].append(float(with_g.frequencies[0] * T))
+        res["chord2"].append(float(with_g.frequencies[1] * T))
+        res["chord1_no_gyro"].append(float(no_g.frequencies[0] * T))
+        res["chord2_no_gyro"].append(float(no_g.frequencies[1] * T))
+    run_s = time.perf_counter() - t0
+    rec = {"case": case["name"], "code": "flexlink", "formulation": formulation,
+           "elements": n_el, "dt": None, "dofs": model.top.n_full, "steps": 0,
+           "compile_s": compile_s, "run_s": run_s, "us_per_step": None, "newton_mean": None,
+           "tolerance_relative": ref["tolerance_relative"]}
+    for key in ("chord1", "chord2"):
+        y = np.asarray(res[key])
+        g = np.asarray(res["gamma"])
+        _extremes(rec, key, g, y)
+        for k in (f"{key}_min", f"{key}_max"):
+            pass
+        if own:
+            yr = rows[:, cols.index(key)]
+            rel = np.abs(y - yr) / np.abs(yr)
+            rec[f"{key}_max_abs_error"] = float(np.nanmax(np.abs(y - yr)))
+            rec[f"{key}_max_rel_error"] = float(np.nanmax(rel)) if np.all(np.isfinite(y)) \
+                else float("nan")
+    rec["series"] = res
+    return rec
+
+
+def _slider_crank(case, params, drive, own, elements, dt, formulation, integrator):
+    from ..library.slider_crank import slider_crank
+
+    n_el = elements or 8
+    dt = dt or 1e-5
+    mech = slider_crank(**params, crank_speed=drive["crank_speed"], elements=n_el)
+    model = mech.compile(formulation=formulation)
+    sol, compile_s, run_s = _timed_simulation(model, drive["t_end"], dt, integrator)
+    rec = _base(case["name"], model, sol, n_el, dt, compile_s, run_s, formulation)
+    from ..library.slider_crank import midpoint_deflection_over_length
+    w = midpoint_deflection_over_length(sol)
+    x = sol.position("slider", (0.0, 0.0))[:, 0]
+    angle = np.degrees(drive["crank_speed"] * sol.t)
+    out = {"rod_midpoint_transverse_over_length": w, "slider_position": x}
+    for key, y in out.items():
+        _extremes(rec, key, sol.t, y)
+    ref = np.asarray(case["reference"]["series"], dtype=float)
+    if own:
+        _errors(rec, "rod_midpoint_transverse_over_length", angle, w, ref[:, 0], ref[:, 1])
+    rec["tolerance_absolute"] = case["reference"]["tolerance_absolute"]
+    rec["series"] = {"t": sol.t.tolist(), "crank_angle_deg": angle.tolist(),
+                     **{k: v.tolist() for k, v in out.items()}}
+    rec["constraint_drift"] = sol.constraint_drift()
+    return rec
