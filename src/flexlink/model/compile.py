@@ -116,6 +116,7 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
     """Validate `mech` and build its `Model` (see `Mechanism.compile`)."""
     problems: list[Problem] = []
     _check_items(mech, formulation, problems)
+    n_value_problems = len(problems)
     rigid = mech.of_type(RigidBody)
     links = mech.of_type(ElasticLink)
     joints = [it for it in mech.items if type(it) in _JOINT_TYPE]
@@ -178,8 +179,8 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
         elif jl.joint in drives:
             problems.append(Problem(jl.name, f"joint {jl.joint!r} is driven; a load on it has no "
                                     "effect", "remove the drive or the load"))
-    if problems:
-        raise ModelError(problems)
+    if len(problems) > n_value_problems:
+        raise ModelError(problems)   # the structure is broken: numbering cannot go on
 
     # --- bodies in tree order, links, nodes and elements ----------------------------------------
     order = [j.child for j in tree]
@@ -192,7 +193,7 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
     link_tops, node_pos, elem_rows, elem_nodes, elem_body, sect_c = [], [], [], [], [], []
     node0 = 0
     for lk in links:
-        n_el = lk.elements
+        n_el = lk.elements if isinstance(lk.elements, int) and lk.elements >= 1 else 1
         sec = lk.section()
         xs = np.linspace(0.0, lk.length, n_el + 1)
         node_pos.extend([(x, 0.0) for x in xs])

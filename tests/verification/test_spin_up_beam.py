@@ -1,0 +1,69 @@
+"""Spin-up beam (spin_up_beam.toml): coupled model against the reference series."""
+import numpy as np
+import pytest
+
+import flexlink as fl
+from flexlink.benchmarks import load_case, run_case
+from flexlink.library import spin_up_beam
+
+CASE = load_case("spin_up_beam")
+TOL = CASE["reference"]["tolerance_relative"]
+
+
+def test_coupled_model_meets_tolerance_over_whole_series_with_8_elements():
+    rec = run_case("spin_up_beam", elements=8, dt=1e-3)
+    assert rec["completed"]
+    assert rec["tip_transverse_displacement_max_rel_error"] < TOL
+    assert rec["tip_axial_displacement_max_rel_error"] < TOL
+    ref = CASE["reference"]
+    assert rec["tip_transverse_displacement_min"] == pytest.approx(ref["tip_transverse_min"],
+                                                                   rel=TOL)
+    assert rec["tip_transverse_displacement_argmin_t"] == pytest.approx(
+        ref["tip_transverse_min_time"], abs=0.1)
+    assert rec["tip_axial_displacement_min"] == pytest.approx(ref["tip_axial_min"], rel=2 * TOL)
+
+
+def _tip_v(elements, dt, formulation="coupled", t_end=8.0, ws=6.0):
+    model = spin_up_beam(elements=elements, final_speed_ws=ws).compile(formulation=formulation)
+    sol = fl.simulate(model, t_end, dt, raise_on_failure=False)
+    return sol, sol.node_displacement("beam", "tip")[:, 1]
+
+
+@pytest.mark.slow
+def test_mesh_convergence():
+    peaks = [np.min(_tip_v(n, 2e-3)[1]) for n in (2, 4, 8, 16)]
+    d = np.abs(np.diff(peaks))
+    assert d[0] > d[1] > d[2]
+    assert d[2] < 1e-3 * abs(peaks[-1])
+
+
+@pytest.mark.slow
+def test_step_convergence():
+    peaks = [np.min(_tip_v(8, dt)[1]) for dt in (4e-3, 2e-3, 1e-3)]
+    d = np.abs(np.diff(peaks))
+    assert d[0] > d[1]
+    assert d[1] < 1e-3 * abs(peaks[-1])
+
+
+def test_linear_model_diverges_after_the_critical_speed():
+    """Without geometric stiffening the modal stiffness ω1² − θ̇² turns negative at t = 8.51 s
+    (θ̇ = 3.798 rad/s); the deflection then grows exponentially (e-folding ~0.2 s after T_s)."""
+    t_crit = CASE["closed_form"]["linear_model_unstable_after"]
+    sol, v = _tip_v(8, 2e-3, formulation="linear", t_end=12.0)
+    ref_peak = abs(CASE["reference"]["tip_transverse_min"])
+    blown = np.nonzero(np.abs(v) > 3 * ref_peak)[0]
+    assert blown.size > 0, "the linear model should diverge"
+    t_div = sol.t[blown[0]]
+    assert t_crit < t_div < t_crit + 3.0
+    # before the critical speed the linear model is still close to the coupled one
+    sol_c, v_c = _tip_v(8, 2e-3, t_end=6.0)
+    k = np.searchsorted(sol.t, 5.0)
+    assert abs(v[k] - v_c[k]) < 0.1 * abs(v_c[k])
+
+
+def test_simplified_model_equals_coupled_under_prescribed_rotation():
+    """With a prescribed rotation the inertia terms of the beam are already linear in the
+    elastic coordinates, so the paper's simplified form (eq 19) gives the same deflection."""
+    _, v_c = _tip_v(8, 2e-3, t_end=4.0)
+    _, v_s = _tip_v(8, 2e-3, formulation="simplified", t_end=4.0)
+    assert np.max(np.abs(v_s - v_c)) < 1e-6 * np.max(np.abs(v_c))
