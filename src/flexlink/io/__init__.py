@@ -1,0 +1,1 @@
+"""Files: model files (TOML), results (NetCDF-4), VTK export."""

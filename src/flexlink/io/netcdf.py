@@ -1,0 +1,78 @@
+"""Results as NetCDF-4 files, written atomically."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write `data` to `path` atomically: temp file in the same folder, fsync, os.replace."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _clean_attrs(attrs: dict) -> dict:
+    out = {}
+    for k, v in attrs.items():
+        if isinstance(v, bool):
+            v = int(v)
+        elif v is None:
+            v = ""
+        elif isinstance(v, (list, tuple)) and v and all(isinstance(x, str) for x in v):
+            v = ", ".join(v)
+        out[k] = v
+    return out
+
+
+def write_results(ds, path) -> Path:
+    """Write an xarray Dataset as NetCDF-4 (netCDF4 library) to `path` atomically: a temp file in the
+    same folder is written, fsync'ed and renamed over `path`, so a crash never leaves a
+    half-written results file. Returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds = ds.copy()
+    ds.attrs = _clean_attrs(ds.attrs)
+    for v in ds.variables.values():
+        v.attrs = _clean_attrs(v.attrs)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        try:  # make the rename durable
+            dfd = os.open(path.parent, os.O_RDONLY)
+            try:
+                os.fsync(dfd)
+            finally:
+                os.close(dfd)
+        except OSError:
+            pass
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def load_results(path):
+    """Read a results file written by `write_results` into memory (xarray Dataset; the file is
+    closed afterwards)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no results file {str(path)!r}")
+    return xr.load_dataset(path, engine="netcdf4")

@@ -1,0 +1,266 @@
+"""A Solution as a self-describing xarray Dataset (units, long names, provenance).
+
+Dimensions: ``time``, ``coordinate`` (the model's coordinates), ``pose`` (x, y, angle),
+``constraint`` (loop-closing constraint rows), per elastic link ``<link>_node`` and
+``<link>_element``, per rigid body ``<body>_point`` (frame origin, centre of mass, named points).
+
+Variables (every one has ``units`` and ``long_name``):
+- ``q``, ``qd``, ``qdd`` (time, coordinate);
+- per joint with a coordinate: ``<joint>_angle`` (revolute, rad) or ``<joint>_position``
+  (prismatic, m), ``<joint>_speed``, ``<joint>_acceleration``; driven joints also
+  ``<joint>_drive_force`` (the torque [N m] or force [N] the drive applies);
+- per elastic link: ``<link>_axial``, ``<link>_transverse``, ``<link>_rotation`` (time, node)
+  in the link frame; ``<link>_x``, ``<link>_y`` ground positions of the nodes;
+  ``<link>_tip_axial``, ``<link>_tip_transverse`` (time); ``<link>_pose`` (time, pose);
+  and, with stresses, the section forces of `flexlink.results.stresses`;
+- per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
+- ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
+"""
+from __future__ import annotations
+
+import datetime as _dt
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..kane.kinematics import body_poses, nodal_vector
+
+
+def _as_solution(sol):
+    from ..analyses.static import StaticSolution
+    from .solution import Solution
+
+    if isinstance(sol, StaticSolution):
+        q = np.asarray(sol.q)
+        return Solution(sol.model, np.asarray([sol.t], dtype=float), q[None],
+                        np.asarray(sol.qd)[None], np.zeros_like(q)[None],
+                        np.asarray(sol.lam)[None], np.zeros(0), 0, 0.0), "static"
+    return sol, "transient"
+
+
+@eqx.filter_jit
+def _geometry(model, q_hist):
+    def one(q):
+        poses = body_poses(model, q)
+        nodes = nodal_vector(model, q)
+        return poses, nodes
+
+    return jax.vmap(one)(q_hist)
+
+
+def _rigid_points(mechanism, model, poses):
+    """{body: (point names, (n_s, n_p, 2))} ground positions of frame origin, com, points."""
+    from ..spec import RigidBody
+
+    out = {}
+    if mechanism is None:
+        return out
+    for b in mechanism.of_type(RigidBody):
+        try:
+            bi = model.names.body(b.name)
+        except KeyError:
+            continue
+        names = ["origin", "com"] + list(b.points)
+        pts = np.asarray([(0.0, 0.0), tuple(b.com)] + [tuple(v) for v in b.points.values()])
+        pose = poses[:, bi]                                    # (n_s, 3)
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        x = pose[:, None, 0] + c[:, None] * pts[None, :, 0] - s[:, None] * pts[None, :, 1]
+        y = pose[:, None, 1] + s[:, None] * pts[None, :, 0] + c[:, None] * pts[None, :, 1]
+        out[b.name] = (names, np.stack([x, y], axis=-1))
+    return out
+
+
+def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
+               stresses: bool = True, analysis: str | None = None):
+    """Convert a `Solution` (or a `StaticSolution`: one time) to an `xarray.Dataset`.
+
+    Args:
+        solution: the analysis result.
+        mechanism: the `Mechanism` the model came from (needed for rigid-body drawing points and
+            fibre stresses; the items' section data A, I, c).
+        model_file: path of the model file (provenance); model_sha256: its hash (computed from
+            the file when not given).
+        stresses: add the section forces and fibre stresses of every elastic link.
+        analysis: name for the `analysis` attribute (default 'transient' or 'static').
+    """
+    import xarray as xr
+
+    import flexlink
+
+    sol, kind = _as_solution(solution)
+    model = sol.model
+    top = model.top
+    t = np.asarray(sol.t, dtype=float)
+    q = jnp.asarray(sol.q)
+    poses, nodes = (np.asarray(x) for x in _geometry(model, q))
+    dv = {}
+
+    def da(v, dims, units, long, **extra):
+        return xr.DataArray(np.asarray(v), dims=dims,
+                            attrs={"units": units, "long_name": long, **extra})
+
+    coords = {"time": ("time", t, {"units": "s", "long_name": "time"}),
+              "coordinate": ("coordinate", np.asarray(top.coord_names, dtype=str),
+                             {"long_name": "model coordinate name"}),
+              "pose": ("pose", np.asarray(["x", "y", "angle"]),
+                       {"long_name": "pose component (x [m], y [m], angle [rad])"})}
+    dv["q"] = da(sol.q, ("time", "coordinate"), "rad or m",
+                 "coordinates (joint coordinates, then elastic nodal coordinates)")
+    dv["qd"] = da(sol.qd, ("time", "coordinate"), "rad/s or m/s", "speeds")
+    dv["qdd"] = da(sol.qdd, ("time", "coordinate"), "rad/s2 or m/s2", "accelerations")
+
+    for jt in top.joints:
+        if jt.coord < 0:
+            continue
+        rev = jt.type == "revolute"
+        u = "rad" if rev else "m"
+        what = "angle" if rev else "position"
+        c = jt.coord
+        dv[f"{jt.name}_{what}"] = da(sol.q[:, c], ("time",), u, f"{what} of joint {jt.name}")
+        dv[f"{jt.name}_speed"] = da(sol.qd[:, c], ("time",), f"{u}/s",
+                                    f"speed of joint {jt.name}")
+        dv[f"{jt.name}_acceleration"] = da(sol.qdd[:, c], ("time",), f"{u}/s2",
+                                           f"acceleration of joint {jt.name}")
+        if c in top.prescribed:
+            dv[f"{jt.name}_drive_force"] = da(sol.drive_force(jt.name), ("time",),
+                                              "N m" if rev else "N",
+                                              f"{'torque' if rev else 'force'} applied by the "
+                                              f"drive of joint {jt.name}")
+
+    for lt in top.links:
+        node = f"{lt.name}_node"
+        nd = nodes[:, lt.node0:lt.node0 + lt.n_nodes]
+        x0 = np.asarray(model.p.node_pos)[lt.node0:lt.node0 + lt.n_nodes]
+        coords[node] = (node, np.arange(lt.n_nodes), {"long_name": f"node of {lt.name} "
+                                                      "(0 = root)"})
+        coords[f"{lt.name}_x0"] = (node, x0[:, 0], {"units": "m", "long_name":
+                                                    f"undeformed position along {lt.name}"})
+        coords[f"{lt.name}_element"] = (f"{lt.name}_element", np.arange(lt.n_elem),
+                                        {"long_name": f"element of {lt.name}"})
+        ref = f"link frame ({lt.reference} reference)"
+        dv[f"{lt.name}_axial"] = da(nd[:, :, 0], ("time", node), "m",
+                                    f"axial elastic displacement of {lt.name} nodes, {ref}")
+        dv[f"{lt.name}_transverse"] = da(nd[:, :, 1], ("time", node), "m",
+                                         f"transverse elastic displacement of {lt.name} nodes, "
+                                         f"{ref}")
+        dv[f"{lt.name}_rotation"] = da(nd[:, :, 2], ("time", node), "rad",
+                                       f"elastic rotation of {lt.name} nodes, {ref}")
+        dv[f"{lt.name}_tip_axial"] = da(nd[:, -1, 0], ("time",), "m",
+                                        f"axial tip displacement of {lt.name}, {ref}")
+        dv[f"{lt.name}_tip_transverse"] = da(nd[:, -1, 1], ("time",), "m",
+                                             f"transverse tip displacement of {lt.name}, {ref}")
+        pose = poses[:, lt.body]
+        dv[f"{lt.name}_pose"] = da(pose, ("time", "pose"), "m, m, rad",
+                                   f"ground pose of the link frame of {lt.name}")
+        sx = x0[None, :, 0] + nd[:, :, 0]
+        sy = x0[None, :, 1] + nd[:, :, 1]
+        c_, s_ = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
+        dv[f"{lt.name}_x"] = da(pose[:, 0:1] + c_ * sx - s_ * sy, ("time", node), "m",
+                                f"ground x of the {lt.name} nodes")
+        dv[f"{lt.name}_y"] = da(pose[:, 1:2] + s_ * sx + c_ * sy, ("time", node), "m",
+                                f"ground y of the {lt.name} nodes")
+
+    for name, (pnames, xy) in _rigid_points(mechanism, model, poses).items():
+        pd = f"{name}_point"
+        coords[pd] = (pd, np.asarray(pnames, dtype=str), {"long_name": f"point of {name}"})
+        dv[f"{name}_pose"] = da(poses[:, model.names.body(name)], ("time", "pose"), "m, m, rad",
+                                f"ground pose of the frame of {name}")
+        dv[f"{name}_points_x"] = da(xy[..., 0], ("time", pd), "m", f"ground x of {name} points")
+        dv[f"{name}_points_y"] = da(xy[..., 1], ("time", pd), "m", f"ground y of {name} points")
+
+    # joint places for drawing (ground positions of the parent attachments)
+    jx, jy, jn = [], [], []
+    for j, jt in enumerate(top.joints):
+        pts = _joint_places(model, poses, nodes, j)
+        jx.append(pts[:, 0])
+        jy.append(pts[:, 1])
+        jn.append(jt.name)
+    if jn:
+        coords["joint"] = ("joint", np.asarray(jn, dtype=str), {"long_name": "joint name"})
+        dv["joint_x"] = da(np.stack(jx, axis=1), ("time", "joint"), "m", "ground x of joints")
+        dv["joint_y"] = da(np.stack(jy, axis=1), ("time", "joint"), "m", "ground y of joints")
+
+    if top.n_constraints:
+        coords["constraint"] = ("constraint", np.arange(top.n_constraints),
+                                {"long_name": "loop-closing constraint row"})
+        dv["constraint_multipliers"] = da(sol.lam, ("time", "constraint"), "N or N m",
+                                          "constraint multipliers (reaction forces/torques)")
+    its = np.zeros(t.size)
+    its[1:1 + np.asarray(sol.newton_iterations).size] = np.asarray(sol.newton_iterations)
+    dv["newton_iterations"] = da(its, ("time",), "1", "Newton iterations of the steps since "
+                                 "the previous saved time")
+
+    if stresses and top.links:
+        from .stresses import link_stresses, stress_variables
+
+        dv.update(stress_variables(link_stresses(model, q, mechanism), t))
+
+    ds = xr.Dataset(dv, coords=coords)
+    integ = sol.integrator
+    attrs = {
+        "title": f"flexlink results of {top.name}",
+        "model_name": top.name,
+        "analysis": analysis or kind,
+        "formulation": top.formulation,
+        "flexlink_version": getattr(flexlink, "__version__", "?"),
+        "jax_version": jax.__version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "dt": float(sol.dt), "steps": int(sol.steps),
+        "completed": int(sol.code == 0 and sol.failure is None),
+        "failure": str(sol.failure) if sol.failure is not None else "",
+        "n_constraints": int(top.n_constraints),
+        "links": ", ".join(lt.name for lt in top.links),
+        "rigid_bodies": ", ".join(b.name for b in top.bodies if b.kind == "rigid"),
+        "Conventions": "SI units; link-frame displacements per the link's reference",
+    }
+    if integ is not None:
+        for k in ("rho_inf", "atol", "rtol", "max_iter", "modified", "max_halvings"):
+            if hasattr(integ, k):
+                v = getattr(integ, k)
+                attrs[f"integrator_{k}"] = int(v) if isinstance(v, bool) else v
+        attrs["integrator"] = "generalized-alpha"
+    if model_file is not None:
+        from ..io.model_file import file_sha256
+
+        attrs["model_file"] = str(model_file)
+        try:
+            attrs["model_file_sha256"] = model_sha256 or file_sha256(model_file)
+        except OSError:
+            attrs["model_file_sha256"] = model_sha256 or ""
+    elif model_sha256:
+        attrs["model_file_sha256"] = model_sha256
+    if mechanism is not None:
+        try:
+            from ..io.model_file import dumps_model
+
+            attrs["model_toml"] = dumps_model(mechanism)
+        except ValueError:
+            pass
+    ds.attrs.update(attrs)
+    return ds
+
+
+def _joint_places(model, poses, nodes, j):
+    """(n_s, 2) ground position of the parent attachment of joint j (numpy)."""
+    jt = model.top.joints[j]
+    pf = np.asarray(model.p.parent_frame[j])
+    n_s = poses.shape[0]
+    if jt.parent_body < 0:
+        base = np.zeros((n_s, 3))
+    else:
+        base = poses[:, jt.parent_body].copy()
+    if jt.parent_node >= 0:
+        npos = np.asarray(model.p.node_pos)[jt.parent_node]
+        loc = np.concatenate([npos[None] + nodes[:, jt.parent_node, :2],
+                              nodes[:, jt.parent_node, 2:3]], axis=1)
+        base = _compose(base, loc)
+    return _compose(base, np.broadcast_to(pf, (n_s, 3)))[:, :2]
+
+
+def _compose(a, b):
+    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
+    return np.stack([a[:, 0] + c * b[:, 0] - s * b[:, 1], a[:, 1] + s * b[:, 0] + c * b[:, 1],
+                     a[:, 2] + b[:, 2]], axis=1)
+

@@ -1,0 +1,1 @@
+"""Pictures of results: time-series plots, mechanism snapshots, animations (matplotlib Agg)."""
