@@ -15,6 +15,11 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="flexlink: dynamics of mechanisms with elastic links (FE + Kane, JAX).")
 
 
+@app.callback()
+def _root():
+    """flexlink: dynamics of mechanisms with elastic links (finite elements + Kane, JAX)."""
+
+
 def _parse_sets(sets: list[str]) -> dict[str, float]:
     out = {}
     for s in sets:

@@ -47,17 +47,21 @@ def test_step_convergence():
 
 def test_linear_model_diverges_after_the_critical_speed():
     """Without geometric stiffening the modal stiffness ω1² − θ̇² turns negative at t = 8.51 s
-    (θ̇ = 3.798 rad/s); the deflection then grows exponentially (e-folding ~0.2 s after T_s)."""
+    (θ̇ = 3.798 rad/s). Reading of the file: the quasi-static deflection already grows as the
+    stiffness falls towards zero, and after that time the motion is unstable — the deflection
+    passes the beam's own length within about a second and then grows exponentially."""
     t_crit = CASE["closed_form"]["linear_model_unstable_after"]
-    sol, v = _tip_v(8, 2e-3, formulation="linear", t_end=12.0)
-    ref_peak = abs(CASE["reference"]["tip_transverse_min"])
-    blown = np.nonzero(np.abs(v) > 3 * ref_peak)[0]
-    assert blown.size > 0, "the linear model should diverge"
-    t_div = sol.t[blown[0]]
-    assert t_crit < t_div < t_crit + 3.0
-    # before the critical speed the linear model is still close to the coupled one
-    sol_c, v_c = _tip_v(8, 2e-3, t_end=6.0)
-    k = np.searchsorted(sol.t, 5.0)
+    length = CASE["parameters"]["length"]
+    sol, v = _tip_v(8, 2e-3, formulation="linear", t_end=11.0)
+    assert sol.failure is None and np.all(np.isfinite(v))
+    t_div = sol.t[np.nonzero(np.abs(v) > length)[0][0]]
+    assert t_crit < t_div < t_crit + 1.5
+    # exponential growth after the critical time: orders of magnitude within two seconds
+    k9, k11 = np.searchsorted(sol.t, [t_crit + 0.5, t_crit + 2.4])
+    assert abs(v[k11]) > 100 * abs(v[k9])
+    # well before the critical speed the linear model is still close to the coupled one
+    sol_c, v_c = _tip_v(8, 2e-3, t_end=4.0)
+    k = np.searchsorted(sol.t, 3.0)
     assert abs(v[k] - v_c[k]) < 0.1 * abs(v_c[k])
 
 

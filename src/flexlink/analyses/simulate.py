@@ -10,13 +10,27 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import ModelError, Problem, SimulationError
-from ..integrators.generalized_alpha import (NON_FINITE, OK, GeneralizedAlpha, Matrix, State,
+from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, GeneralizedAlpha, Matrix, State,
                                              initial_state, step_with_retry)
 from ..model.model import Model
 from ..results.solution import Solution
 
 
 CHUNK_BLOCKS = 512
+LOCKED = 3
+LOCK_RATIO = 1e-6   # σ_min/σ_max of the joint-coordinate constraint block that counts as lost rank
+
+
+def _joint_block_ratio(model: Model, q):
+    from ..kane.constraints import constraint_jacobian
+    from .assembly import joint_block
+
+    jb = joint_block(model)
+    if model.top.n_constraints == 0 or jb.size == 0:
+        return jnp.asarray(1.0)
+    s = jnp.linalg.svd(constraint_jacobian(model, q)[:, jb], compute_uv=False)
+    smin = s[-1] if model.top.n_constraints <= jb.size else 0.0   # more rows than columns
+    return smin / jnp.maximum(s[0], 1e-300)
 
 
 class _Carry(eqx.Module):
@@ -45,13 +59,16 @@ def _check_settings(t0, t_end, dt, save_every):
 
 @eqx.filter_jit
 def _run_chunk(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active,
-               n_blocks: int, save_every: int):
+               n_blocks: int, save_every: int, lock_check: bool = False):
     """Run n_blocks × save_every steps; steps past n_active (a traced count) are skipped, so
     the compiled chunk does not depend on the run length."""
 
     def one(c, i):
         def advance(c):
             st, mat, code, it, rn = step_with_retry(model, integ, c.st, h, c.mat)
+            if lock_check:
+                code = jnp.where((code == OK) & (_joint_block_ratio(model, st.q) < LOCK_RATIO),
+                                 LOCKED, code)
             bad = code != OK
             st = jax.tree_util.tree_map(lambda a, b: jnp.where(bad, a, b), c.st, st)
             return _Carry(st, mat, code, jnp.where(bad, c.st.t + h, c.fail_t),
@@ -74,7 +91,8 @@ def _run_chunk(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active
 def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAlpha | None = None,
              t0: float = 0.0, q0=None, qd0=None, save_every: int = 1, chunks: int = 1,
              progress: Callable[[float, int], None] | None = None,
-             raise_on_failure: bool = True) -> Solution:
+             raise_on_failure: bool = True, assemble: bool = True,
+             allow_redundant: bool = False) -> Solution:
     """Integrate the equations of motion from t0 to t_end with step dt.
 
     Args:
@@ -87,6 +105,11 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
         progress: called after each chunk with (t, steps done).
         raise_on_failure: raise `SimulationError` if a step fails (else the Solution carries the
             failure and the states up to it).
+        assemble: close the loops first (positions and velocities of the free joint
+            coordinates, from q0/qd0 as a guess; `flexlink.analyses.assembly.assemble`).
+        allow_redundant: skip the redundancy and locking checks on the joint-coordinate block
+            of the constraint Jacobian (e.g. a beam clamped at both ends, whose loop is closed by
+            the elastic coordinates only).
     Returns:
         A `Solution` with the saved states (the initial state first).
     """
@@ -96,6 +119,13 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     n_steps -= n_steps % save_every
     q0 = model.p.q0 if q0 is None else jnp.asarray(q0, dtype=float)
     qd0 = model.p.qd0 if qd0 is None else jnp.asarray(qd0, dtype=float)
+    lock_check = model.top.n_constraints > 0 and not allow_redundant
+    if model.top.n_constraints:
+        from .assembly import assemble as _assemble, check_redundancy
+        if assemble:
+            q0, qd0 = (jnp.asarray(x) for x in _assemble(model, t0, q0, qd0))
+        if not allow_redundant:
+            check_redundancy(model, q0)
     st = _initial(model, jnp.asarray(t0, dtype=float), q0, qd0)
     nx = len(model.top.free) + model.top.n_constraints
     mat = Matrix(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32), jnp.asarray(0.0))
@@ -110,7 +140,8 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     while done < n_steps:
         nb = min(per_chunk, chunk_blocks, (n_steps - done) // save_every)
         left = jnp.asarray(nb * save_every)
-        carry, out = _run_chunk(model, integ, carry, h, left, chunk_blocks, save_every)
+        carry, out = _run_chunk(model, integ, carry, h, left, chunk_blocks, save_every,
+                                lock_check)
         outs.append(tuple(np.asarray(o)[:nb] for o in out))
         done += nb * save_every
         if progress is not None:
@@ -128,9 +159,20 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     if int(carry.code) != OK:
         n_ok = int(np.searchsorted(t, float(carry.fail_t) - 0.5 * dt))
         sol = sol.truncated(n_ok)
+        code = int(carry.code)
+        what = {NOT_CONVERGED: "the Newton iteration did not converge",
+                NON_FINITE: "the iteration produced non-finite values (NaN or inf)",
+                LOCKED: "the mechanism locks: the joint-coordinate block of the constraint "
+                        "Jacobian lost rank"}[code]
+        if model.top.n_constraints and not allow_redundant:
+            from .assembly import dependent_joints
+            ratio, names = dependent_joints(model, sol.q[-1], threshold=0.05)
+            if names:
+                what = (f"the mechanism locks or reaches a singular configuration "
+                        f"(σ_min/σ_max = {ratio:.1e} of the joint-coordinate constraint block); "
+                        f"joints involved: {', '.join(names)}")
         sol.failure = SimulationError(
-            "the Newton iteration did not converge" if int(carry.code) != NON_FINITE
-            else "the iteration produced non-finite values (NaN or inf)",
+            what,
             time=float(carry.fail_t), residual=float(carry.fail_res),
             iterations=int(carry.fail_it),
             remedy=f"reduce dt (now {dt:g} s; {integ.max_halvings} halvings were tried), "

@@ -95,8 +95,10 @@ def system(model: Model, q, qd, qdd, lam, t, cK, cC, cM, with_matrix: bool):
     r = residual(model, q, qd, qdd, t)
     nc = model.top.n_constraints
     if nc:
-        gam = constraint_jacobian(model, q)
-        r = r + gam.T @ lam
+        def glam(x):   # Γ(x)ᵀ λ by one reverse pass
+            return jax.vjp(lambda y: constraints(model, y), x)[1](lam)[0]
+
+        r = r + glam(q)
         res = jnp.concatenate([r[free], constraints(model, q) / cK])
     else:
         res = r[free]
@@ -104,9 +106,8 @@ def system(model: Model, q, qd, qdd, lam, t, cK, cC, cM, with_matrix: bool):
         return res, None
     s = tangent(model, q, qd, qdd, t, cK, cC, cM)[free]
     if nc:
-        def gl(d):
-            return constraint_jacobian(model, q.at[free].add(cK * d)).T @ lam
-        s = s + jax.jacfwd(gl)(jnp.zeros(free.size))[free]
+        gam = constraint_jacobian(model, q)
+        s = s + cK * jax.jacfwd(glam)(q)[free][:, free]
         gf = gam[:, free]
         s = jnp.block([[s, gf.T], [gf, jnp.zeros((nc, nc))]])
     return res, s

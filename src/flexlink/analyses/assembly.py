@@ -1,0 +1,157 @@
+"""Closed loops: consistent assembly, redundancy and locking checks, kinematic analysis.
+
+Redundancy and locking are judged on the joint-coordinate block of the constraint Jacobian
+(DESIGN §3): elastic coordinates could otherwise make a rigidly over-constrained loop look fine.
+"""
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..errors import ModelError, Problem, SimulationError
+from ..integrators.generalized_alpha import with_prescribed
+from ..kane.constraints import (constraint_acceleration, constraint_jacobian, constraint_rows,
+                                constraints)
+from ..model.model import Model
+from ..results.solution import Solution
+
+
+
+def joint_block(model: Model) -> np.ndarray:
+    """Indices (into q_full) of the free joint coordinates."""
+    pres = set(model.top.prescribed)
+    return np.asarray([jt.coord for jt in model.top.joints
+                       if jt.coord >= 0 and jt.coord not in pres], dtype=np.int32)
+
+
+def row_joints(model: Model) -> list[str]:
+    """The cut joint owning each constraint row."""
+    out = []
+    for name, n in constraint_rows(model):
+        out.extend([name] * n)
+    return out
+
+
+@eqx.filter_jit
+def _g_and_jac(model, q):
+    return constraints(model, q), constraint_jacobian(model, q)
+
+
+def dependent_joints(model: Model, q, threshold: float = 1e-6) -> tuple[float, list[str]]:
+    """(σ_min/σ_max of the joint block, names of the cut joints in its left null space)."""
+    if model.top.n_constraints == 0:
+        return 1.0, []
+    _, gam = _g_and_jac(model, jnp.asarray(q))
+    gj = np.asarray(gam)[:, joint_block(model)]
+    nc = gj.shape[0]
+    if gj.shape[1] == 0:
+        return 0.0, sorted(set(row_joints(model)))
+    u, s, _ = np.linalg.svd(gj)
+    s_full = np.zeros(nc)
+    s_full[:s.size] = s
+    smax = max(s_full.max(), 1e-300)
+    weak = s_full / smax < threshold
+    ratio = float(s_full.min() / smax)
+    if not np.any(weak):
+        return ratio, []
+    rows = np.nonzero(np.any(np.abs(u[:, weak]) > 1e-6, axis=1))[0]
+    names = row_joints(model)
+    return ratio, sorted({names[r] for r in rows})
+
+
+def check_redundancy(model: Model, q=None):
+    """Raise ModelError naming the cut joints whose constraints are redundant at q."""
+    q = model.p.q0 if q is None else q
+    ratio, names = dependent_joints(model, q)
+    if names:
+        raise ModelError([Problem(n, "its constraint equations are redundant (the joint-coordinate "
+                                  f"block of the constraint Jacobian loses rank: σ_min/σ_max = "
+                                  f"{ratio:.1e})", "remove the joint, or replace it by one with "
+                                  "fewer constraints (e.g. a slider instead of a revolute)")
+                          for n in names])
+
+
+def assemble(model: Model, t0: float = 0.0, q_guess=None, qd_guess=None, *, tol: float = 1e-12,
+             max_iter: int = 50):
+    """Consistent (q, q̇) at t0: the free joint coordinates are corrected (minimum norm, starting
+    from the guess) so that g(q) = 0 and Γ q̇ = 0; elastic coordinates stay as given.
+
+    Returns (q_full, qd_full) as numpy arrays. Raises SimulationError if it cannot close.
+    """
+    q = np.array(model.p.q0 if q_guess is None else q_guess, dtype=float)
+    qd = np.array(model.p.qd0 if qd_guess is None else qd_guess, dtype=float)
+    if model.top.n_constraints == 0:
+        return q, qd
+    qj, qdj, _ = with_prescribed(model, jnp.asarray(t0, dtype=float), jnp.asarray(q),
+                                 jnp.asarray(qd), jnp.zeros_like(jnp.asarray(q)))
+    q, qd = np.array(qj), np.array(qdj)
+    jb = joint_block(model)
+    g = None
+    for it in range(max_iter):
+        g, gam = (np.asarray(x) for x in _g_and_jac(model, jnp.asarray(q)))
+        if np.max(np.abs(g)) < tol:
+            break
+        dx = np.linalg.lstsq(gam[:, jb], -g, rcond=None)[0]
+        q[jb] += dx
+    else:
+        ratio, names = dependent_joints(model, q)
+        raise SimulationError("the loops cannot be closed (assembly failed)", time=t0,
+                              residual=float(np.max(np.abs(g))), iterations=max_iter,
+                              remedy="give a better initial guess of the joint angles"
+                              + (f"; joints involved: {', '.join(names)}" if names else ""))
+    _, gam = (np.asarray(x) for x in _g_and_jac(model, jnp.asarray(q)))
+    res = gam @ qd
+    qd[jb] += np.linalg.lstsq(gam[:, jb], -res, rcond=None)[0]
+    return q, qd
+
+
+def solve_kinematics(model: Model, times, *, q_guess=None, qd_guess=None) -> Solution:
+    """Kinematic analysis of a closed-loop mechanism whose drives fix every joint coordinate
+    (rigid model): positions, velocities, accelerations at `times` [s], and the multipliers of
+    the inverse dynamics (so `Solution.drive_force` gives the drive torques). Each instant starts
+    from the previous one (the first from q_guess/qd_guess, default the model's initial state):
+    give times in order, finely enough to follow one assembly branch.
+
+    Raises ModelError if the mechanism has free motion left (degrees of freedom > 0).
+    """
+    from ..kane.residual import residual
+
+    times = np.asarray(times, dtype=float)
+    free = np.asarray(model.top.free)
+    if free.size != model.top.n_constraints:
+        raise ModelError([Problem("model", f"kinematic analysis needs as many constraints as free "
+                                  f"coordinates; the model has {free.size} free coordinates and "
+                                  f"{model.top.n_constraints} constraint equations",
+                                  "drive the mechanism's degrees of freedom, and use "
+                                  "formulation='rigid'")])
+    check_redundancy(model)
+
+    @eqx.filter_jit
+    def levels(q, qd, t):
+        q, qd, qdd = with_prescribed(model, t, q, qd, jnp.zeros_like(q))
+        gam = constraint_jacobian(model, q)
+        c = constraint_acceleration(model, q, qd, qdd)
+        qdd = qdd.at[free].set(jnp.linalg.solve(gam[:, free], -c))
+        r = residual(model, q, qd, qdd, t)
+        lam = jnp.linalg.solve(gam[:, free].T, -r[free])
+        return q, qd, qdd, lam
+
+    qs, qds, qdds, lams = [], [], [], []
+    q = np.asarray(model.p.q0 if q_guess is None else q_guess, dtype=float)
+    qd = np.asarray(model.p.qd0 if qd_guess is None else qd_guess, dtype=float)
+    for t in times:
+        q, qd = assemble(model, float(t), q, qd)
+        ratio, names = dependent_joints(model, q)
+        if names:
+            raise SimulationError(f"the mechanism locks (joint-coordinate constraint Jacobian "
+                                  f"loses rank, σ_min/σ_max = {ratio:.1e}); joints involved: "
+                                  f"{', '.join(names)}", time=float(t),
+                                  remedy="drive another joint, or avoid this configuration")
+        q_, qd_, qdd_, lam = levels(jnp.asarray(q), jnp.asarray(qd), jnp.asarray(t))
+        q, qd = np.asarray(q_), np.asarray(qd_)
+        qs.append(q), qds.append(qd), qdds.append(np.asarray(qdd_)), lams.append(np.asarray(lam))
+    return Solution(model=model, t=times, q=np.asarray(qs), qd=np.asarray(qds),
+                    qdd=np.asarray(qdds), lam=np.asarray(lams), newton_iterations=np.zeros(0),
+                    steps=0, dt=float(np.diff(times).mean()) if times.size > 1 else 0.0)
