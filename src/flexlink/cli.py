@@ -119,6 +119,180 @@ def _run_peer(peer: str, case: str, elements, dt, sets) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+# --- model files, results and pictures ---------------------------------------------------------
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, soft_wrap=True)
+
+
+def _open_results(path: Path):
+    from .io.netcdf import load_results
+
+    try:
+        return load_results(path)
+    except (OSError, ValueError, KeyError) as exc:
+        typer.echo(f"error: cannot read results file {str(path)!r}: {exc} (give a .nc file "
+                   "written by `flexlink run -o`)", err=True)
+        raise typer.Exit(2)
+
+
+@app.command()
+def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_version = 1)")):
+    """Check a model file and list every problem (syntax, types, missing or unknown keys,
+    unknown names, non-physical values) with how to fix it. Exit code 0 if fine, 2 if not."""
+    from .io.runner import load_checked
+
+    con = _console()
+    loaded = load_checked(con, model_file)
+    if loaded is None:
+        raise typer.Exit(2)
+    mech, analyses, _ = loaded
+    con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
+              f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",
+              markup=False)
+
+
+@app.command()
+def run(model_file: Path = typer.Argument(..., help="model file (TOML) with [[analysis]] tables"),
+        output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
+                                              "(NetCDF-4, default <model>.nc); further "
+                                              "analyses go to <name>_<analysis>.nc"),
+        t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
+                                              "[s] of the transient analyses"),
+        quiet: bool = typer.Option(False, "--quiet", help="no progress bar")):
+    """Run the analyses of a model file (transient, static, modes): progress bar with simulated
+    time and steps/s, a summary, and the results written atomically as NetCDF-4.
+
+    Exit code 0: done; 2: the model file has problems (all listed); 3: an analysis failed."""
+    from .io.runner import run_file
+
+    raise typer.Exit(run_file(_console(), model_file, output, t_end, quiet=quiet))
+
+
+@app.command("modes")
+def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
+              n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", help="show the "
+                                                    "lowest N modes (default: the file's "
+                                                    "[[analysis]] type='modes', else 10)"),
+              time_: float = typer.Option(None, "--t", help="time [s] of the drive state to "
+                                          "linearize about (default 0)"),
+              formulation: Optional[str] = typer.Option(None, "--formulation",
+                                                        help="coupled | simplified | linear | "
+                                                        "rigid")):
+    """Natural frequencies [rad/s and Hz] and damping ratios linearized about the static (or
+    steady spinning) equilibrium of a model file."""
+    from .analyses.modes import modes
+    from .errors import FlexlinkError
+    from .io.runner import load_checked, print_modes
+
+    con = _console()
+    loaded = load_checked(con, model_file)
+    if loaded is None:
+        raise typer.Exit(2)
+    mech, analyses, _ = loaded
+    a = next((x for x in analyses.values() if x.type == "modes"), None)
+    n = n_modes or (a.n_modes if a and a.n_modes else 10)
+    if n < 1:
+        typer.echo(f"error: --n-modes must be ≥ 1, got {n}", err=True)
+        raise typer.Exit(2)
+    form = formulation or (a.formulation if a else "coupled")
+    try:
+        model = mech.compile(formulation=form)
+        res = modes(model, time_ if time_ is not None else (a.t if a else 0.0),
+                    gyroscopic=a.gyroscopic if a else True, n_modes=n)
+    except FlexlinkError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(3 if not isinstance(exc, ValueError) else 2)
+    print_modes(con, res)
+
+
+@app.command()
+def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+         variables: list[str] = typer.Argument(None, help="variables over time, e.g. "
+                                               "beam_tip_transverse hub_drive_force; pick a "
+                                               "node or element with NAME[K] "
+                                               "(beam_bending_moment[0]); none: list them"),
+         output: Optional[Path] = typer.Option(None, "-o", "--output", help="picture file "
+                                               "(.png, .svg, .pdf)"),
+         snapshot: bool = typer.Option(False, "--snapshot", help="draw the mechanism instead "
+                                       "(at --time, deformation magnified by --scale)"),
+         at_time: Optional[float] = typer.Option(None, "--time", help="snapshot time [s] "
+                                                 "(default: the last)"),
+         scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
+                                     "displacements in the snapshot")):
+    """Plot named outputs over time (one panel each), or a snapshot of the mechanism."""
+    from .viz.plots import plot_series
+    from .viz.plots import snapshot as snap
+
+    ds = _open_results(results)
+    if not variables and not snapshot:
+        typer.echo("variables over time in " + str(results) + ":")
+        for n in ds.data_vars:
+            v = ds[n]
+            if "time" in v.dims:
+                extra = [f"{d}={v.sizes[d]}" for d in v.dims if d != "time"]
+                typer.echo(f"  {n}{'[K] (' + ', '.join(extra) + ')' if extra else ''}  "
+                           f"[{v.attrs.get('units', '')}]  {v.attrs.get('long_name', '')}")
+        if output is None:
+            return
+        typer.echo("error: name the variables to plot", err=True)
+        raise typer.Exit(2)
+    if output is None:
+        typer.echo("error: give the picture file with -o FILE.png|.svg|.pdf", err=True)
+        raise typer.Exit(2)
+    try:
+        if snapshot:
+            snap(ds, output, time=at_time, scale=scale)
+        else:
+            plot_series(ds, variables, output)
+    except (KeyError, ValueError) as exc:
+        typer.echo(f"error: {exc.args[0] if exc.args else exc}", err=True)
+        raise typer.Exit(2)
+    typer.echo(f"wrote {output}")
+
+
+@app.command()
+def animate(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+            output: Path = typer.Option(..., "-o", "--output", help="animation file: .gif or "
+                                        ".mp4 (bundled ffmpeg, no system ffmpeg needed)"),
+            fps: int = typer.Option(20, "--fps", help="frames per second"),
+            frames: int = typer.Option(100, "--frames", help="at most this many frames, evenly "
+                                       "spaced over the saved times"),
+            scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
+                                        "displacements (shown on every frame)")):
+    """Animate the mechanism over the saved times (GIF or MP4)."""
+    from .viz.animate import animate as anim
+
+    ds = _open_results(results)
+    if frames < 1:
+        typer.echo(f"error: --frames must be ≥ 1, got {frames}", err=True)
+        raise typer.Exit(2)
+    try:
+        p, n = anim(ds, output, fps=fps, frames=frames, scale=scale)
+    except ValueError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2)
+    typer.echo(f"wrote {p} ({n} frames)")
+
+
+@app.command()
+def export(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+           vtu: Path = typer.Option(..., "--vtu", help="folder for the VTU files and the PVD "
+                                    "time series (open the .pvd in ParaView)"),
+           every: int = typer.Option(1, "--every", help="export every N-th saved time")):
+    """Export results as VTK: one .vtu per saved time (meshio) and a .pvd collection."""
+    from .io.vtk import export_vtu
+
+    ds = _open_results(results)
+    try:
+        p = export_vtu(ds, vtu, every=every)
+    except (ValueError, OSError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2)
+    typer.echo(f"wrote {p}")
+
+
 def main():  # pragma: no cover
     app()
 

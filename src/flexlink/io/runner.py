@@ -1,0 +1,182 @@
+"""Running the analyses of a model file (what `flexlink run` does), with a rich progress bar.
+
+Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option);
+3 = an analysis failed (the partial results of a transient run are still written).
+"""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+EXIT_OK, EXIT_INPUT, EXIT_FAILED = 0, 2, 3
+
+
+def print_problems(console, path, problems) -> None:
+    console.print(f"{path}: {len(problems)} problem(s)", style="bold red", markup=False)
+    for p in problems:
+        console.print(f"  - {p.item}: {p.message}", markup=False)
+        console.print(f"      fix: {p.fix}", style="dim", markup=False)
+
+
+def load_checked(console, path):
+    """(mechanism, analyses, sha256) or None after printing every problem."""
+    from .model_file import _parse
+
+    try:
+        res = _parse(path)
+    except Exception as exc:  # noqa: BLE001 - never a traceback for bad input
+        console.print(f"{path}: error: could not read the model ({type(exc).__name__}: {exc})",
+                      style="bold red", markup=False)
+        return None
+    if res.problems:
+        print_problems(console, path, res.problems)
+        return None
+    return res.mechanism, res.analyses, res.sha256
+
+
+def _progress_runner(console, model, a, t_end, integ, quiet):
+    from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn)
+
+    from ..analyses.simulate import simulate
+
+    n_steps = int(round(t_end / a.dt))
+    chunks = max(1, min(50, n_steps // max(a.save_every, 1) // 10))
+    if quiet:
+        return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
+                        chunks=1, raise_on_failure=False)
+    t_start = time.perf_counter()
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                  TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
+                  TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), console=console,
+                  transient=False) as prog:
+        task = prog.add_task("compiling + simulating", total=n_steps, t=0.0, t_end=t_end,
+                             rate="")
+
+        def cb(t, done):
+            el = time.perf_counter() - t_start
+            prog.update(task, completed=done, t=t, rate=f"{done / max(el, 1e-9):,.0f} steps/s",
+                        description="simulating")
+
+        return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
+                        chunks=chunks, progress=cb, raise_on_failure=False)
+
+
+def _summary_transient(console, sol, ds, wall):
+    steps = sol.steps
+    console.print(f"  steps: {steps}   saved states: {sol.t.size}   "
+                  f"run time: {wall:.2f} s ({steps / max(wall, 1e-9):,.0f} steps/s incl. "
+                  "compile)", markup=False)
+    console.print(f"  Newton iterations per step (mean): {sol.newton_mean:.3f}", markup=False)
+    if sol.model.top.n_constraints:
+        console.print(f"  constraint drift max |g|: {sol.constraint_drift():.3e}", markup=False)
+    t = ds["time"].values
+    for lt in sol.model.top.links:
+        for comp in ("axial", "transverse"):
+            v = ds[f"{lt.name}_tip_{comp}"].values
+            k = int(np.argmax(np.abs(v)))
+            console.print(f"  {lt.name} tip {comp} displacement: peak {v[k]:+.5e} m at "
+                          f"t = {t[k]:.4g} s (min {v.min():+.4e}, max {v.max():+.4e})",
+                          markup=False)
+        env = ds.get(f"{lt.name}_sigma_envelope")
+        if env is not None:
+            console.print(f"  {lt.name} peak |fibre stress|: {env.attrs['peak']:.4e} Pa at "
+                          f"x = {env.attrs['peak_x']:.4g} m, t = {env.attrs['peak_time']:.4g} s",
+                          markup=False)
+
+
+def _tips_static(console, st, ds):
+    for lt in st.model.top.links:
+        ux = float(ds[f"{lt.name}_tip_axial"].values[0])
+        uy = float(ds[f"{lt.name}_tip_transverse"].values[0])
+        console.print(f"  {lt.name} tip displacement: axial {ux:+.6e} m, transverse "
+                      f"{uy:+.6e} m", markup=False)
+
+
+def print_modes(console, res, n=None):
+    from rich.table import Table
+
+    tab = Table("mode", "ω [rad/s]", "f [Hz]", "ζ", "ω² (K x = ω² M x)")
+    k = len(res.frequencies) if n is None else min(n, len(res.frequencies))
+    for i in range(k):
+        w = float(res.frequencies[i])
+        tab.add_row(str(i + 1), "unstable" if math.isnan(w) else f"{w:.6g}",
+                    "" if math.isnan(w) else f"{w / (2 * math.pi):.6g}",
+                    f"{float(res.damping_ratio[i]):.3g}",
+                    f"{float(res.omega_squared[i]):.6g}" if i < len(res.omega_squared) else "")
+    console.print(tab)
+
+
+def _out_path(out: Path, key: str, first: bool) -> Path:
+    return out if first else out.with_name(f"{out.stem}_{key}{out.suffix or '.nc'}")
+
+
+def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int:
+    """Run the analyses of a model file; returns the exit code."""
+    from ..analyses.modes import modes
+    from ..analyses.static import solve_static
+    from ..errors import FlexlinkError, SimulationError
+    from ..integrators.generalized_alpha import GeneralizedAlpha
+    from ..results.dataset import to_dataset
+    from .netcdf import write_results
+
+    path = Path(path)
+    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+        console.print(f"error: --t-end must be a number > 0 [s], got {t_end}", style="red",
+                      markup=False)
+        return EXIT_INPUT
+    loaded = load_checked(console, path)
+    if loaded is None:
+        return EXIT_INPUT
+    mech, analyses, sha = loaded
+    if only:
+        analyses = {k: v for k, v in analyses.items() if v.type in only}
+    if not analyses:
+        console.print(f"{path}: no [[analysis]] to run (add one with type = \"transient\", "
+                      "\"static\" or \"modes\")", style="red", markup=False)
+        return EXIT_INPUT
+    out = Path(out) if out is not None else Path(f"{path.stem}.nc")
+    code, first = EXIT_OK, True
+    models = {}
+    for key, a in analyses.items():
+        console.print(f"[bold]{key}[/bold] ({a.type}, formulation {a.formulation})")
+        if a.formulation not in models:
+            models[a.formulation] = mech.compile(formulation=a.formulation)
+        model = models[a.formulation]
+        t0 = time.perf_counter()
+        try:
+            if a.type == "transient":
+                te = a.t_end if t_end is None else t_end
+                if te < a.dt:
+                    console.print(f"error: t_end = {te} s is shorter than dt = {a.dt} s",
+                                  style="red", markup=False)
+                    return EXIT_INPUT
+                integ = GeneralizedAlpha(rho_inf=a.rho_inf)
+                sol = _progress_runner(console, model, a, te, integ, quiet)
+                wall = time.perf_counter() - t0
+                ds = to_dataset(sol, mech, model_file=path, model_sha256=sha, analysis=key)
+                ds.attrs["t_end"] = te
+                _summary_transient(console, sol, ds, wall)
+                if sol.failure is not None:
+                    console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)
+                    code = EXIT_FAILED
+            elif a.type == "static":
+                st = solve_static(model, a.t, linear=a.linear)
+                ds = to_dataset(st, mech, model_file=path, model_sha256=sha, analysis=key)
+                console.print(f"  converged in {st.iterations} Newton iterations, residual "
+                              f"{st.residual:.3e}", markup=False)
+                _tips_static(console, st, ds)
+            else:
+                res = modes(model, a.t, gyroscopic=a.gyroscopic, n_modes=a.n_modes)
+                print_modes(console, res)
+                continue
+        except (SimulationError, FlexlinkError) as exc:
+            console.print(f"  FAILED: {exc}", style="bold red", markup=False)
+            code = EXIT_FAILED
+            continue
+        p = write_results(ds, _out_path(out, key, first))
+        first = False
+        console.print(f"  results: {p}", markup=False)
+    return code
