@@ -311,6 +311,11 @@ _EXPECT = {
 
 
 def _fmt(v) -> str:
+    text = _fmt_full(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _fmt_full(v) -> str:
     if isinstance(v, str):
         return json.dumps(v)
     if isinstance(v, bool):
