@@ -37,6 +37,7 @@ from .analyses.static import StaticSolution, solve_static  # noqa: E402
 from .drives import ConstantSpeed, Harmonic, Prescribed, SmoothStep, SpinUp  # noqa: E402
 from .errors import ModelError, Problem, SimulationError  # noqa: E402
 from .integrators.generalized_alpha import GeneralizedAlpha  # noqa: E402
+from .io.netcdf import load_results, write_results  # noqa: E402
 from .model import Model  # noqa: E402
 from .results.solution import Solution  # noqa: E402
 from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  # noqa: E402
@@ -48,6 +49,6 @@ __all__ = [
     "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
     "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError", "PointLoad", "Prescribed",
     "PrismaticJoint", "Problem", "RevoluteJoint", "RigidBody", "SimulationError", "SliderJoint",
-    "SmoothStep", "Solution", "SpinUp", "StaticSolution", "drives", "modes", "simulate",
-    "solve_static",
+    "SmoothStep", "Solution", "SpinUp", "StaticSolution", "drives", "load_results", "modes",
+    "simulate", "solve_static", "write_results",
 ]
