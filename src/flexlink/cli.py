@@ -293,6 +293,32 @@ def export(results: Path = typer.Argument(..., help="results file (.nc) from `fl
     typer.echo(f"wrote {p}")
 
 
+@app.command()
+def html(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+         output: Path = typer.Option(..., "-o", "--output", help="HTML page to write "
+                                     "(standalone, works offline; open page.html#frame=K "
+                                     "for frame K)"),
+         title: Optional[str] = typer.Option(None, "--title", help="page title (default: the "
+                                             "results' title)"),
+         variable: Optional[str] = typer.Option(None, "--variable", help="output to plot over "
+                                                "time, e.g. beam_tip_transverse or "
+                                                "rod_transverse[4] (default: the first "
+                                                "non-zero *_tip_transverse)"),
+         scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
+                                     "displacements")):
+    """Write an interactive HTML page: the moving mechanism with a time slider and a plot of one
+    output with a marker at the current time (no server, no internet needed)."""
+    from .viz.html import write_html
+
+    ds = _open_results(results)
+    try:
+        p = write_html(ds, output, title=title, variable=variable, scale=scale)
+    except (KeyError, ValueError, OSError) as exc:
+        typer.echo(f"error: {exc.args[0] if exc.args else exc}", err=True)
+        raise typer.Exit(2)
+    typer.echo(f"wrote {p}")
+
+
 def main():  # pragma: no cover
     app()
 
