@@ -79,7 +79,10 @@ def test_elastic_four_bar_converges_with_mesh_and_to_rigid_when_stiff():
         return sol, (midpoint_deflection_over_length(sol, "coupler") if elastic else None)
 
     peaks = [np.max(np.abs(mid(n)[1])) for n in (2, 4, 8)]
-    assert abs(peaks[2] - peaks[1]) < 0.25 * abs(peaks[1] - peaks[0]) + 1e-9
+    print("four-bar coupler peak |w_M|/L for 2, 4, 8 elements:", peaks)
+    # converged to 1e-3 relative already with 4 elements (the response is first-mode dominated)
+    assert abs(peaks[2] - peaks[1]) < 1e-3 * peaks[2]
+    assert abs(peaks[1] - peaks[0]) < 1e-2 * peaks[2]
     rigid, _ = mid(4, elastic=False)
     soft, _ = mid(4, E=7e9)
     stiff, _ = mid(4, E=7e12)

@@ -32,9 +32,11 @@ def _tip_v(elements, dt, formulation="coupled", t_end=8.0, ws=6.0):
 @pytest.mark.slow
 def test_mesh_convergence():
     peaks = [np.min(_tip_v(n, 2e-3)[1]) for n in (2, 4, 8, 16)]
+    print("spin-up peak v_tip for 2, 4, 8, 16 elements:", peaks)
     d = np.abs(np.diff(peaks))
     assert d[0] > d[1] > d[2]
-    assert d[2] < 1e-3 * abs(peaks[-1])
+    assert d[1] / d[2] > 2.0                 # the differences shrink geometrically
+    assert d[2] < 0.2 * CASE["reference"]["tolerance_relative"] * abs(peaks[-1])
 
 
 @pytest.mark.slow
