@@ -1,0 +1,164 @@
+"""The interactive HTML page in headless Chromium, and `flexlink run -o` under SIGKILL (the
+results file is always either the previous complete file or a complete new one)."""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from flexlink.cli import app
+from flexlink.io.netcdf import load_results
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "spin_up_beam.toml"
+CHROMIUM = "/usr/bin/chromium"
+BASE_T_END, NEW_T_END = "0.3", "0.2"
+
+
+def _flexlink_cmd():
+    exe = shutil.which("flexlink")
+    return [exe] if exe else [sys.executable, "-m", "flexlink.cli"]
+
+
+def _run_cmd(out, t_end):
+    return _flexlink_cmd() + ["run", str(EXAMPLE), "--t-end", t_end, "--quiet", "-o", str(out)]
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory):
+    """A complete results file of the spin-up beam (t_end = 0.3 s)."""
+    out = tmp_path_factory.mktemp("base") / "out.nc"
+    r = subprocess.run(_run_cmd(out, BASE_T_END), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return out
+
+
+# --- the HTML page in headless Chromium ---------------------------------------------------------
+def _chromium():
+    exe = CHROMIUM if os.path.exists(CHROMIUM) else shutil.which("chromium")
+    if not exe:
+        pytest.fail("chromium is not installed (needed to check the HTML page): install it with "
+                    "`apt-get update && apt-get install -y chromium` (.ci/run does this)")
+    return exe
+
+
+def _chrome(exe, profile, *args):
+    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run",
+           "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--enable-logging=stderr",
+           "--v=0", "--window-size=760,800", *args]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    errors = [ln for ln in r.stderr.splitlines()
+              if re.search(r"Uncaught|CONSOLE.*(error|Error)|:ERROR:CONSOLE", ln)]
+    return r, errors
+
+
+def _png_stats(path):
+    from PIL import Image
+
+    im = np.asarray(Image.open(path).convert("RGB"))
+    colours = np.unique(im.reshape(-1, 3), axis=0).shape[0]
+    non_white = float(np.mean(np.any(im < 245, axis=-1)))
+    return im, colours, non_white
+
+
+def test_html_page_in_headless_chromium(base, tmp_path):
+    exe = _chromium()
+    page = tmp_path / "page.html"
+    r = CliRunner().invoke(app, ["html", str(base), "-o", str(page), "--title", "spin-up test"])
+    assert r.exit_code == 0, r.output
+    text = page.read_text()
+    assert "<script src" not in text and "http://" not in text and "https://" not in text
+    assert 'type="range"' in text and not list(tmp_path.glob(".page.html*"))
+    n_t = load_results(base).sizes["time"]
+    last = n_t - 1
+    shots, doms = {}, {}
+    for k in (0, last):
+        url = f"{page.as_uri()}#frame={k}"
+        png = tmp_path / f"shot{k}.png"
+        r, errors = _chrome(exe, tmp_path / "profile", f"--screenshot={png}", url)
+        assert png.exists(), r.stderr[-2000:]
+        assert not errors, errors
+        r, errors = _chrome(exe, tmp_path / "profile", "--dump-dom", url)
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert not errors, errors
+        doms[k] = r.stdout
+        shots[k] = _png_stats(png)
+    for k, dom in doms.items():
+        assert 'data-status="ok"' in dom, dom[-3000:]
+        assert f'data-frame="{k}"' in dom
+        assert re.search(rf'id="slider"[^>]*value="{k}"', dom), dom[-3000:]
+        assert f"frame {k} / {last}" in dom
+    t_last = float(load_results(base)["time"][-1])
+    assert f"t = {t_last:.5g}"[:8] in doms[last]
+    for im, colours, non_white in shots.values():
+        assert colours > 50 and non_white > 0.02, (colours, non_white)
+    diff = np.mean(np.any(shots[0][0] != shots[last][0], axis=-1))
+    assert diff > 1e-3, f"frames 0 and {last} look the same ({diff:.2e} of pixels differ)"
+
+    # a script error is reported in the DOM (the check above is not vacuous)
+    bad = tmp_path / "bad.html"
+    bad.write_text(text.replace('id="flexlink-data">{', 'id="flexlink-data">{oops'))
+    r, _ = _chrome(exe, tmp_path / "profile", "--dump-dom", bad.as_uri())
+    assert 'data-status="error"' in r.stdout
+
+
+# --- SIGKILL during `flexlink run -o` -----------------------------------------------------------
+def _strays(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name != "out.nc")
+
+
+def _check_after_kill(out, old):
+    """The file at `out` is the old complete file or a complete new one; returns it."""
+    ds = load_results(out)
+    if ds.identical(old):
+        return ds, "old"
+    assert ds.attrs["completed"] == 1
+    assert float(ds["time"][-1]) == pytest.approx(float(NEW_T_END))
+    assert np.isfinite(ds["beam_tip_transverse"].values).all()
+    return ds, "new"
+
+
+def test_sigkill_leaves_old_or_complete_new_results(base, tmp_path):
+    out = tmp_path / "out.nc"
+    shutil.copy(base, out)
+    old = load_results(out)
+    outcomes = []
+    for when in (1.0, 3.0, "writing"):
+        proc = subprocess.Popen(_run_cmd(out, NEW_T_END), stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        try:
+            if when == "writing":   # kill as soon as the temp file of the results appears
+                t0 = time.monotonic()
+                seen = False
+                while proc.poll() is None and time.monotonic() - t0 < 240:
+                    if any(n.startswith(".out.nc.") for n in os.listdir(tmp_path)):
+                        seen = True
+                        break
+                    time.sleep(0.0005)
+            else:
+                time.sleep(when)
+                assert proc.poll() is None, "the run ended before the kill; use a longer run"
+            proc.send_signal(signal.SIGKILL)
+        finally:
+            proc.kill()
+            proc.wait(timeout=30)
+        ds, which = _check_after_kill(out, old)
+        strays = _strays(tmp_path)
+        if when != "writing":
+            assert which == "old" and not strays, (which, strays)
+        else:
+            # killed mid-write: the temp file cannot be removed by the killed process, but it is
+            # hidden and not named like a results file (never *.nc)
+            for s in strays:
+                assert re.fullmatch(r"\.out\.nc\.[^/]+\.tmp", s), strays
+                assert not s.endswith(".nc")
+        outcomes.append((when, which, strays, seen if when == "writing" else None))
+        old = ds
+    print("SIGKILL outcomes:", outcomes)
