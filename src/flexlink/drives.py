@@ -6,6 +6,8 @@ a sweep over a drive speed does not recompile, and gradients with respect to the
 """
 from __future__ import annotations
 
+import abc
+
 from typing import Callable
 
 import equinox as eqx
@@ -16,9 +18,9 @@ import jax.numpy as jnp
 class AbstractDrive(eqx.Module):
     """A prescribed joint motion θ(t). Subclasses implement `position(t)`."""
 
-    def position(self, t):  # pragma: no cover - abstract
+    @abc.abstractmethod
+    def position(self, t):
         """θ(t) [rad or m] at time t [s]."""
-        raise NotImplementedError
 
     def __call__(self, t):
         """Return (θ, θ̇, θ̈) at time t [s], derivatives by forward-mode autodiff."""
