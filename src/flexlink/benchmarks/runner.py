@@ -153,8 +153,6 @@ def _rotating(case, params, drive, own, elements, dt, formulation, integrator):
         y = np.asarray(res[key])
         g = np.asarray(res["gamma"])
         _extremes(rec, key, g, y)
-        for k in (f"{key}_min", f"{key}_max"):
-            pass
         if own:
             yr = rows[:, cols.index(key)]
             rel = np.abs(y - yr) / np.abs(yr)

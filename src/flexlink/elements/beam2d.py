@@ -126,13 +126,12 @@ def _gauss_shape(length):
     B_v (4, 6) and curvature rows C (4, 6) (element frame)."""
     n = jax.vmap(lambda x: shape_functions(x, length))(GAUSS_XI)
     xi = GAUSS_XI
-    one, zero = jnp.ones_like(xi), jnp.zeros_like(xi)
+    zero = jnp.zeros_like(xi)
     bv = jnp.stack([zero, -6 * xi + 6 * xi**2, length * (1 - 4 * xi + 3 * xi**2), zero,
                     6 * xi - 6 * xi**2, length * (-2 * xi + 3 * xi**2)], axis=1) / length
     cv = jnp.stack([zero, -6 + 12 * xi, length * (-4 + 6 * xi), zero, 6 - 12 * xi,
                     length * (-2 + 6 * xi)], axis=1) / length**2
     bu = jnp.array([-1.0, 0, 0, 1.0, 0, 0]) / length
-    del one
     return n, bu, bv, cv
 
 
