@@ -50,8 +50,9 @@ class ElasticLink(_Item):
     x axis of its link frame, from the root (x = 0) to the tip (x = length).
 
     Section: either E [Pa], density [kg/m³], area A [m²] and second moment I [m⁴], or directly
-    EA [N], EI [N m²] and mass_per_length ρA [kg/m]. `fibre_distance` c [m] (extreme fibre from
-    the neutral axis) is used for fibre stresses.
+    EA [N], EI [N m²] and mass_per_length ρA [kg/m], or E, density and the `diameter` d [m] of a
+    solid circular section (A = πd²/4, I = πd⁴/64, fibre distance d/2). `fibre_distance` c [m]
+    (extreme fibre from the neutral axis) is used for fibre stresses.
 
     reference: reference condition of the elastic field (what the joint coordinates carry):
         'tangent' — u = v = θ = 0 at the root (link frame tangent to the beam at the root);
@@ -69,18 +70,38 @@ class ElasticLink(_Item):
     EI: float | None = None
     mass_per_length: float | None = None
     fibre_distance: float | None = None
+    diameter: float | None = None
     reference: Literal["tangent", "chord"] = "tangent"
     rayleigh_alpha: float = 0.0
     rayleigh_beta: float = 0.0
 
+    def area(self):
+        """Section area A [m²]: A, or πd²/4 from the diameter (None if neither is given)."""
+        if self.A is not None:
+            return self.A
+        return None if self.diameter is None else 3.141592653589793 * self.diameter**2 / 4
+
+    def second_moment(self):
+        """Second moment of area I [m⁴]: I, or πd⁴/64 from the diameter (None if neither)."""
+        if self.I is not None:
+            return self.I
+        return None if self.diameter is None else 3.141592653589793 * self.diameter**4 / 64
+
+    def fibre(self):
+        """Extreme fibre distance c [m]: fibre_distance, or d/2 from the diameter (or None)."""
+        if self.fibre_distance is not None:
+            return self.fibre_distance
+        return None if self.diameter is None else self.diameter / 2
+
     def section(self) -> dict[str, float | None]:
         """Resolved EA [N], EI [N m²], ρA [kg/m] (None where not determinable)."""
+        a, i = self.area(), self.second_moment()
         ea = self.EA if self.EA is not None else (
-            self.E * self.A if self.E is not None and self.A is not None else None)
+            self.E * a if self.E is not None and a is not None else None)
         ei = self.EI if self.EI is not None else (
-            self.E * self.I if self.E is not None and self.I is not None else None)
+            self.E * i if self.E is not None and i is not None else None)
         rho_a = self.mass_per_length if self.mass_per_length is not None else (
-            self.density * self.A if self.density is not None and self.A is not None else None)
+            self.density * a if self.density is not None and a is not None else None)
         return {"EA": ea, "EI": ei, "rhoA": rho_a}
 
 

@@ -59,13 +59,14 @@ def _check_settings(t0, t_end, dt, save_every):
 
 @eqx.filter_jit
 def _run_chunk(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active,
-               n_blocks: int, save_every: int, lock_check: bool = False):
+               n_blocks: int, save_every: int, lock_check: bool = False,
+               axis_name: str | None = None):
     """Run n_blocks × save_every steps; steps past n_active (a traced count) are skipped, so
     the compiled chunk does not depend on the run length."""
 
     def one(c, i):
         def advance(c):
-            st, mat, code, it, rn = step_with_retry(model, integ, c.st, h, c.mat)
+            st, mat, code, it, rn = step_with_retry(model, integ, c.st, h, c.mat, axis_name)
             if lock_check:
                 code = jnp.where((code == OK) & (_joint_block_ratio(model, st.q) < LOCK_RATIO),
                                  LOCKED, code)
@@ -77,7 +78,12 @@ def _run_chunk(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active
         def frozen(c):
             return c, jnp.asarray(0)
 
-        c2, it = jax.lax.cond((c.code == OK) & (i < n_active), advance, frozen, c)
+        def live(c):
+            return jax.lax.cond(c.code == OK, advance, frozen, c)
+
+        # two conds: under vmap (sweeps) the per-variant one becomes a select, while the
+        # unbatched step count still skips the steps past n_active
+        c2, it = jax.lax.cond(i < n_active, live, frozen, c)
         return c2, it
 
     def block(c, b):

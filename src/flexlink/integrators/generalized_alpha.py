@@ -113,8 +113,13 @@ def system(model: Model, q, qd, qdd, lam, t, cK, cC, cM, with_matrix: bool):
     return res, s
 
 
-def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix):
-    """One generalized-α step of size h. Returns (new state, matrix, code, iterations, res)."""
+def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix,
+          axis_name: str | None = None):
+    """One generalized-α step of size h. Returns (new state, matrix, code, iterations, res).
+
+    axis_name: the vmap axis of a batch of variants (sweeps): the iteration matrix is then
+    refreshed in one branch for the variants that ask for it (a per-variant select of the
+    refresh would evaluate the tangent at every iteration)."""
     am, af, beta, gamma = integ.coefficients()
     free = np.asarray(model.top.free, dtype=np.int32)
     nf, nc = free.size, model.top.n_constraints
@@ -148,7 +153,12 @@ def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix):
     def body(c):
         x, m, it, _, dnorm_prev, refresh, _ = c
         res = evaluate(x, False)[0]
-        m = jax.lax.cond(refresh, factor, lambda _: m, x)
+        if axis_name is None:
+            m = jax.lax.cond(refresh, factor, lambda _: m, x)
+        else:
+            wanted = jax.lax.psum(refresh.astype(jnp.int32), axis_name) > 0
+            m = jax.lax.cond(wanted, lambda y: jax.tree_util.tree_map(
+                lambda a, b: jnp.where(refresh, a, b), factor(y), m), lambda _: m, x)
         dx = -jsl.lu_solve((m.lu, m.piv), res)
         x = x + dx
         q_new = q_pred + cK * x[:nf]
@@ -177,7 +187,8 @@ def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix):
     return new, mat, code, it, rnorm
 
 
-def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix):
+def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix,
+                    axis_name: str | None = None):
     """A step of h; if Newton fails, it is retried as 2, 4, ... 2^max_halvings sub-steps
     (bounded, so the loop stays differentiable in forward mode). One traced copy of the step."""
 
@@ -190,7 +201,7 @@ def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Ma
 
         def sub(i, cc):
             s, mm, cd, it_sum, r = cc
-            s2, m2, cd2, it2, r2 = _step(model, integ, s, hs, mm)
+            s2, m2, cd2, it2, r2 = _step(model, integ, s, hs, mm, axis_name)
             bad = (cd != OK) | (cd2 != OK)
             s2 = jax.tree_util.tree_map(lambda a, b: jnp.where(bad, a, b), s, s2)
             return (s2, m2, jnp.maximum(cd, cd2), it_sum + it2, r2)

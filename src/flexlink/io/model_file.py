@@ -138,6 +138,7 @@ class ElasticLinkS(_S):
     EI: Pos | None = None
     mass_per_length: Pos | None = None
     fibre_distance: Pos | None = None
+    diameter: Pos | None = None
     reference: Literal["tangent", "chord"] = "tangent"
     rayleigh_alpha: NonNeg = 0.0
     rayleigh_beta: NonNeg = 0.0

@@ -24,12 +24,10 @@ def slider_crank(*, crank_length: float = 0.15, rod_length: float = 0.30,
     straight and unstressed with the rigid-mechanism velocities.
     """
     R, L = crank_length, rod_length
-    area = math.pi * rod_diameter**2 / 4
-    inertia = math.pi * rod_diameter**4 / 64
     m = Mechanism("slider_crank_flexible", gravity=(0.0, -gravity))
     m.add(RigidBody(name="crank", mass=0.0, points={"pin": (R, 0.0)}))
     m.add(ElasticLink(name="rod", length=L, elements=elements, E=youngs_modulus,
-                      density=density, A=area, I=inertia, fibre_distance=rod_diameter / 2,
+                      density=density, diameter=rod_diameter,
                       reference=reference, rayleigh_alpha=rayleigh_alpha,
                       rayleigh_beta=rayleigh_beta))
     m.add(RigidBody(name="slider", mass=slider_mass))

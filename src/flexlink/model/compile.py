@@ -54,6 +54,12 @@ def _check_items(mech: Mechanism, formulation: str, problems: list[Problem]):
             problems.append(Problem(link.name, f"elements must be an integer ≥ 1, got "
                                     f"{link.elements!r}", "mesh the link with 1 or more elements"))
         sec = link.section()
+        if link.diameter is not None:
+            _positive(problems, link.name, "diameter", link.diameter, "m")
+            for k in ("A", "I"):
+                if getattr(link, k) is not None:
+                    problems.append(Problem(link.name, f"both diameter and {k} are given",
+                                            f"give either the diameter or {k}"))
         for key, unit, how in (("EA", "N", "EA, or E and A"), ("EI", "N m²", "EI, or E and I"),
                                ("rhoA", "kg/m", "mass_per_length, or density and A")):
             if sec[key] is None:
@@ -112,10 +118,17 @@ def _place(mech, body_name, at, problems, item, side):
     return None
 
 
-def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
-    """Validate `mech` and build its `Model` (see `Mechanism.compile`)."""
+def compile_mechanism(mech: Mechanism, formulation: str = "coupled", *,
+                      validate: bool = True) -> Model:
+    """Validate `mech` and build its `Model` (see `Mechanism.compile`).
+
+    validate=False skips the checks on values (not on structure): used to rebuild the
+    parameters of an already validated mechanism from traced values (`flexlink.parameters`),
+    so every number in the spec may be a jax tracer and the Params are differentiable in it.
+    """
     problems: list[Problem] = []
-    _check_items(mech, formulation, problems)
+    if validate:
+        _check_items(mech, formulation, problems)
     n_value_problems = len(problems)
     rigid = mech.of_type(RigidBody)
     links = mech.of_type(ElasticLink)
@@ -195,7 +208,7 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
     for lk in links:
         n_el = lk.elements if isinstance(lk.elements, int) and lk.elements >= 1 else 1
         sec = lk.section()
-        xs = np.linspace(0.0, lk.length, n_el + 1)
+        xs = [lk.length * (k / n_el) for k in range(n_el + 1)]   # traceable in the length
         node_pos.extend([(x, 0.0) for x in xs])
         e0 = len(elem_rows)
         for e in range(n_el):
@@ -203,7 +216,7 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
                               lk.rayleigh_alpha, lk.rayleigh_beta))
             elem_nodes.append((node0 + e, node0 + e + 1))
             elem_body.append(body_index[lk.name])
-            sect_c.append(lk.fibre_distance if lk.fibre_distance is not None else np.nan)
+            sect_c.append(lk.fibre() if lk.fibre() is not None else np.nan)
         link_tops.append(LinkTop(lk.name, body_index[lk.name], node0, n_el + 1, e0, n_el,
                                  lk.reference))
         node0 += n_el + 1
@@ -265,7 +278,7 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
         axis.append(getattr(j, "axis_angle", 0.0))
         jangle.append(j.angle if isinstance(j, (ClampJoint, PrismaticJoint)) else 0.0)
     # massless bodies on free joints make the mass matrix singular
-    for b in rigid:
+    for b in rigid if validate else ():
         j = tree[tree_joint_of[b.name]]
         if b.mass == 0 and b.inertia == 0 and j.name in joint_coord and j.name not in drives:
             carried = [x.child for x in tree if x.parent == b.name]
@@ -310,24 +323,25 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled") -> Model:
                    tuple(link_tops), tuple(jtops), tuple(range(len(tree))),
                    tuple(range(len(tree), len(all_joints))), n_c, n_nodes, node_dofs,
                    tuple(elem_nodes), tuple(elem_body), loads)
-    er = np.asarray(elem_rows, dtype=float).reshape(-1, 9)
+    # jnp.asarray (not np) so that traced spec values flow into the Params
     f = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
+    er = f(elem_rows).reshape(-1, 9)
     elements = BeamElements2D(origin=f(er[:, 0:2]), length=f(er[:, 2]), angle=f(er[:, 3]),
                               EA=f(er[:, 4]), EI=f(er[:, 5]), rhoA=f(er[:, 6]),
                               alpha_m=f(er[:, 7]), beta_k=f(er[:, 8]))
     rb = RigidBodies(mass=f([b.mass for b in rigid]), inertia=f([b.inertia for b in rigid]),
-                     com=f(np.asarray([b.com for b in rigid], dtype=float).reshape(-1, 2)))
+                     com=f([b.com for b in rigid]).reshape(-1, 2))
     params = Params(
-        elements=elements, rigid=rb, node_pos=f(np.asarray(node_pos).reshape(-1, 2)),
-        parent_frame=f(np.asarray(pframe).reshape(-1, 3)),
-        child_frame=f(np.asarray(cframe).reshape(-1, 3)), axis=f(axis), joint_angle=f(jangle),
+        elements=elements, rigid=rb, node_pos=f(node_pos).reshape(-1, 2),
+        parent_frame=f(pframe).reshape(-1, 3),
+        child_frame=f(cframe).reshape(-1, 3), axis=f(axis), joint_angle=f(jangle),
         drives=drive_list, gravity=f(mech.gravity), q0=f(q0), qd0=f(qd0),
         jl_stiffness=f([jl.stiffness for jl in jl_items]),
         jl_damping=f([jl.damping for jl in jl_items]), jl_rest=f([jl.rest for jl in jl_items]),
         jl_kp=f([jl.kp for jl in jl_items]), jl_kd=f([jl.kd for jl in jl_items]),
         jl_targets=tuple(jl.target for jl in jl_items if jl.target is not None),
-        pl_force=f(np.asarray([pl.force for pl in pl_items], dtype=float).reshape(-1, 2)),
-        pl_point=f(np.asarray(pl_pt, dtype=float).reshape(-1, 2)), section_c=f(sect_c))
+        pl_force=f([pl.force for pl in pl_items]).reshape(-1, 2),
+        pl_point=f(pl_pt).reshape(-1, 2), section_c=f(sect_c))
     points = tuple(((b.name, pn), tuple(xy)) for b in rigid for pn, xy in b.points.items())
     names = NameIndex(tuple(body_index.items()), tuple(link_index.items()),
                       tuple(rigid_index.items()), tuple((jt.name, i) for i, jt in enumerate(jtops)),

@@ -57,11 +57,11 @@ class LinkStresses:
 
 def section_properties(link) -> dict:
     """A [m²], I [m⁴], c [m] of an `ElasticLink` (None where not determinable)."""
-    a = link.A if link.A is not None else (link.EA / link.E if link.EA is not None and link.E
-                                           else None)
-    i = link.I if link.I is not None else (link.EI / link.E if link.EI is not None and link.E
-                                           else None)
-    return {"A": a, "I": i, "c": link.fibre_distance}
+    a = link.area() if link.area() is not None else (
+        link.EA / link.E if link.EA is not None and link.E else None)
+    i = link.second_moment() if link.second_moment() is not None else (
+        link.EI / link.E if link.EI is not None and link.E else None)
+    return {"A": a, "I": i, "c": link.fibre()}
 
 
 @eqx.filter_jit
