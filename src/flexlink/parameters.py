@@ -205,7 +205,8 @@ def with_parameters(mech: Mechanism, values: Mapping[str, Any], *,
         cur = _resolve(mech, p)[1]
         if check:
             v = int(v) if isinstance(cur, int) else (
-                jnp.asarray(float(v)) if isinstance(cur, jax.Array) else float(v))
+                jnp.asarray(float(v), dtype=cur.dtype) if isinstance(cur, jax.Array)
+                else float(v))   # an explicit dtype: not weakly typed, so no retrace
         if toks[0] == "gravity":
             gravity = _replace(gravity, toks[1:], v)
         else:

@@ -72,7 +72,8 @@ class SweepResult:
 
     Attributes:
         parameters: {path: (n_var,) values}; t: (n_s,) saved times [s] (the same for all);
-        q, qd, qdd: (n_var, n_s, n_full); lam: (n_var, n_s, n_c) — NaN after a variant's failure;
+        q, qd, qdd: (n_var, n_s, n_full); lam: (n_var, n_s, n_c) — NaN after a variant's failure
+        (and beyond a variant's own n_full / n_c when the sweep changes the mesh);
         code: (n_var,) result code (0 = completed; see CODE_TEXT); failure_time: (n_var,) [s]
         (NaN where completed); newton_iterations: (n_var, n_s − 1) per saved block;
         models: the compiled Model of each variant; message: per-variant failure text.
@@ -112,8 +113,9 @@ class SweepResult:
         if self.code[k] != OK:
             n = int(np.sum(np.isfinite(self.q[k, :, 0]))) if self.q.shape[2] else 0
         steps = int(round((self.t[n - 1] - self.t[0]) / self.dt)) if n else 0
-        sol = Solution(model=self.models[k], t=self.t[:n], q=self.q[k, :n], qd=self.qd[k, :n],
-                       qdd=self.qdd[k, :n], lam=self.lam[k, :n],
+        nq, nc = self.models[k].top.n_full, self.models[k].top.n_constraints
+        sol = Solution(model=self.models[k], t=self.t[:n], q=self.q[k, :n, :nq],
+                       qd=self.qd[k, :n, :nq], qdd=self.qdd[k, :n, :nq], lam=self.lam[k, :n, :nc],
                        newton_iterations=self.newton_iterations[k, :max(n - 1, 0)],
                        steps=steps, dt=self.dt, code=int(self.code[k]), integrator=self.integrator)
         if self.code[k] != OK:
@@ -187,7 +189,10 @@ def _initial_batch(model: Model, t0, q0, qd0):
 
 
 def _stack(trees):
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *trees)
+    def stack(*xs):   # explicit dtype: a weakly typed leaf would change the trace
+        return jnp.stack([jnp.asarray(x, dtype=jnp.asarray(xs[0]).dtype) for x in xs])
+
+    return jax.tree_util.tree_map(stack, *trees)
 
 
 def _structure_key(model: Model):
@@ -242,7 +247,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
     n_steps -= n_steps % save_every
     blocks = n_steps // save_every
     n_var = len(vs)
-    n_full = models[0].top.n_full
+    n_full = max(m.top.n_full for m in models)   # variants of other meshes: padded with NaN
     q_all: list = [None] * n_var
     out = {}
     code = np.zeros(n_var, dtype=np.int32)
@@ -286,7 +291,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
                 code[k] = int(res["code"][j])
                 if code[k] != OK:
                     fail_t[k] = float(res["fail_t"][j])
-                    message[k] = (f"{CODE_TEXT[code[k]]} at t = {fail_t[k]:.6g} s "
+                    message[k] = (f"{CODE_TEXT[code[k]]} "
                                   f"(residual {float(res['fail_res'][j]):.3g}, "
                                   f"{int(res['fail_it'][j])} iterations)")
             done_count += len(chunk)
@@ -296,13 +301,13 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
             if k not in starts:
                 done_count += 1
     n_s = blocks + 1
-    n_c = models[0].top.n_constraints
+    n_c = max(m.top.n_constraints for m in models)
 
     def gather(key, width):
         arr = np.full((n_var, n_s, width), np.nan)
         for k in range(n_var):
-            if k in out and out[k][key].shape[-1] == width:
-                arr[k] = out[k][key]
+            if k in out:
+                arr[k, :, :out[k][key].shape[-1]] = out[k][key]
         return arr
 
     q, qd, qdd, lam = (gather("q", n_full), gather("qd", n_full), gather("qdd", n_full),
