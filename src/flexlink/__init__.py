@@ -34,6 +34,7 @@ from . import drives  # noqa: E402
 from .analyses.modes import ModalResult, modes  # noqa: E402
 from .analyses.simulate import simulate  # noqa: E402
 from .analyses.static import StaticSolution, solve_static  # noqa: E402
+from .analyses.sensitivity import SensitivityResult, TracedSolution, sensitivity  # noqa: E402
 from .analyses.sweep import SweepResult, sweep  # noqa: E402
 from . import parameters  # noqa: E402
 from .drives import ConstantSpeed, Harmonic, Prescribed, SmoothStep, SpinUp  # noqa: E402
@@ -51,6 +52,7 @@ __all__ = [
     "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
     "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError", "PointLoad", "Prescribed",
     "PrismaticJoint", "Problem", "RevoluteJoint", "RigidBody", "SimulationError", "SliderJoint",
-    "SmoothStep", "Solution", "SpinUp", "StaticSolution", "SweepResult", "drives", "load_results",
+    "SensitivityResult", "SmoothStep", "Solution", "SpinUp", "StaticSolution", "SweepResult",
+    "TracedSolution", "sensitivity", "drives", "load_results",
     "modes", "parameters", "simulate", "solve_static", "sweep", "write_results",
 ]

@@ -120,30 +120,10 @@ def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix,
     axis_name: the vmap axis of a batch of variants (sweeps): the iteration matrix is then
     refreshed in one branch for the variants that ask for it (a per-variant select of the
     refresh would evaluate the tangent at every iteration)."""
-    am, af, beta, gamma = integ.coefficients()
     free = np.asarray(model.top.free, dtype=np.int32)
     nf, nc = free.size, model.top.n_constraints
-    t1 = st.t + h
-    qf, qdf, qddf = st.q[free], st.qd[free], st.qdd[free]
-    base_a = (af * qddf - am * st.a) / (1 - am)
-    q_pred = qf + h * qdf + h**2 * (0.5 - beta) * st.a + h**2 * beta * base_a
-    qd_pred = qdf + h * (1 - gamma) * st.a + h * gamma * base_a
-    cK = h**2 * beta * (1 - af) / (1 - am)
-    cC = h * gamma * (1 - af) / (1 - am)
-
-    def full(x):
-        qdd1 = x[:nf]
-        q1 = st.q.at[free].set(q_pred + cK * qdd1)
-        qd1 = st.qd.at[free].set(qd_pred + cC * qdd1)
-        qdd_full = st.qdd.at[free].set(qdd1)
-        q1, qd1, qdd_full = with_prescribed(model, t1, q1, qd1, qdd_full)
-        return q1, qd1, qdd_full
-
-    def evaluate(x, need):
-        q1, qd1, qdd1 = full(x)
-        return system(model, q1, qd1, qdd1, x[nf:], t1, cK, cC, 1.0, need)
-
-    x0 = jnp.concatenate([qddf, st.lam])
+    eq = step_equations(model, integ, st, h)
+    q_pred, cK, evaluate, x0 = eq.q_pred, eq.cK, eq.evaluate, eq.x0
     reuse = (mat.h == h) if integ.modified else jnp.asarray(False)
 
     def factor(x):
@@ -181,10 +161,52 @@ def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix,
     x, mat, it, done, _, _, rnorm = jax.lax.while_loop(cond, body, init)
     finite = jnp.all(jnp.isfinite(x))
     code = jnp.where(~finite, NON_FINITE, jnp.where(done, OK, NOT_CONVERGED))
-    q1, qd1, qdd1 = full(x)
-    a1 = base_a + (1 - af) / (1 - am) * x[:nf]
-    new = State(t1, q1, qd1, qdd1, a1, x[nf:])
-    return new, mat, code, it, rnorm
+    return eq.finish(x), mat, code, it, rnorm
+
+
+class StepEquations(NamedTuple):
+    """The Newton system of one step in the unknowns x = [q̈_free, λ]: evaluate(x, need) →
+    (residual, iteration matrix or None); finish(x) → the new State; x0: the start guess;
+    q_pred: predicted free coordinates (q = q_pred + cK q̈)."""
+
+    evaluate: object
+    finish: object
+    x0: jax.Array
+    q_pred: jax.Array
+    cK: jax.Array
+    cC: jax.Array
+    t1: jax.Array
+
+
+def step_equations(model: Model, integ: GeneralizedAlpha, st: State, h) -> StepEquations:
+    """Generalized-α update formulas of a step of size h from state `st` (module doc)."""
+    am, af, beta, gamma = integ.coefficients()
+    free = np.asarray(model.top.free, dtype=np.int32)
+    nf = free.size
+    t1 = st.t + h
+    qf, qdf, qddf = st.q[free], st.qd[free], st.qdd[free]
+    base_a = (af * qddf - am * st.a) / (1 - am)
+    q_pred = qf + h * qdf + h**2 * (0.5 - beta) * st.a + h**2 * beta * base_a
+    qd_pred = qdf + h * (1 - gamma) * st.a + h * gamma * base_a
+    cK = h**2 * beta * (1 - af) / (1 - am)
+    cC = h * gamma * (1 - af) / (1 - am)
+
+    def full(x):
+        qdd1 = x[:nf]
+        q1 = st.q.at[free].set(q_pred + cK * qdd1)
+        qd1 = st.qd.at[free].set(qd_pred + cC * qdd1)
+        qdd_full = st.qdd.at[free].set(qdd1)
+        return with_prescribed(model, t1, q1, qd1, qdd_full)
+
+    def evaluate(x, need):
+        q1, qd1, qdd1 = full(x)
+        return system(model, q1, qd1, qdd1, x[nf:], t1, cK, cC, 1.0, need)
+
+    def finish(x):
+        q1, qd1, qdd1 = full(x)
+        return State(t1, q1, qd1, qdd1, base_a + (1 - af) / (1 - am) * x[:nf], x[nf:])
+
+    return StepEquations(evaluate, finish, jnp.concatenate([qddf, st.lam]), q_pred, cK, cC, t1)
 
 
 def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix,

@@ -204,10 +204,15 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled", *,
     all_joints = tree + cut
 
     link_tops, node_pos, elem_rows, elem_nodes, elem_body, sect_c = [], [], [], [], [], []
+    sect_a, sect_i = [], []
     node0 = 0
     for lk in links:
         n_el = lk.elements if isinstance(lk.elements, int) and lk.elements >= 1 else 1
         sec = lk.section()
+        area = lk.area() if lk.area() is not None else (
+            lk.EA / lk.E if lk.EA is not None and lk.E is not None else None)
+        inertia = lk.second_moment() if lk.second_moment() is not None else (
+            lk.EI / lk.E if lk.EI is not None and lk.E is not None else None)
         xs = [lk.length * (k / n_el) for k in range(n_el + 1)]   # traceable in the length
         node_pos.extend([(x, 0.0) for x in xs])
         e0 = len(elem_rows)
@@ -217,6 +222,8 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled", *,
             elem_nodes.append((node0 + e, node0 + e + 1))
             elem_body.append(body_index[lk.name])
             sect_c.append(lk.fibre() if lk.fibre() is not None else np.nan)
+            sect_a.append(area if area is not None else np.nan)
+            sect_i.append(inertia if inertia is not None else np.nan)
         link_tops.append(LinkTop(lk.name, body_index[lk.name], node0, n_el + 1, e0, n_el,
                                  lk.reference))
         node0 += n_el + 1
@@ -341,7 +348,8 @@ def compile_mechanism(mech: Mechanism, formulation: str = "coupled", *,
         jl_kp=f([jl.kp for jl in jl_items]), jl_kd=f([jl.kd for jl in jl_items]),
         jl_targets=tuple(jl.target for jl in jl_items if jl.target is not None),
         pl_force=f([pl.force for pl in pl_items]).reshape(-1, 2),
-        pl_point=f(pl_pt).reshape(-1, 2), section_c=f(sect_c))
+        pl_point=f(pl_pt).reshape(-1, 2), section_c=f(sect_c),
+        section_A=f(sect_a), section_I=f(sect_i))
     points = tuple(((b.name, pn), tuple(xy)) for b in rigid for pn, xy in b.points.items())
     names = NameIndex(tuple(body_index.items()), tuple(link_index.items()),
                       tuple(rigid_index.items()), tuple((jt.name, i) for i, jt in enumerate(jtops)),

@@ -124,6 +124,8 @@ class Params(eqx.Module):
     pl_force: jax.Array          # (n_pl, 2) [N]
     pl_point: jax.Array          # (n_pl, 2) body-frame point [m] (rigid bodies / ground)
     section_c: jax.Array         # (n_e,) extreme fibre distance [m] (nan if unknown)
+    section_A: jax.Array         # (n_e,) section area [m²] (nan if unknown)
+    section_I: jax.Array         # (n_e,) second moment of area [m⁴] (nan if unknown)
 
 
 class Model(eqx.Module):

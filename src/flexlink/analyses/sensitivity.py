@@ -1,0 +1,319 @@
+"""Exact derivatives of results with respect to named parameters, forward and reverse mode.
+
+    sens = flexlink.sensitivity(
+        mech, ["rod.diameter", "rod.E"],
+        lambda s: s.peak(s.fibre_stress("rod")),        # a scalar of the traced solution
+        t_end=0.05, dt=1e-5, mode="reverse")
+    sens.value, sens.gradient["rod.diameter"]
+
+How: every time step solves F(x; x_n, p) = 0 by full Newton (the generalized-α step of
+`simulate`, run on values without derivatives). Derivatives then follow from the implicit
+function theorem at the converged x*: the step returns x = x* − S⁻¹ F(x*; x_n, p) with S the
+exact iteration matrix ∂F/∂x at x* held constant. Its value is x* (one more Newton correction),
+its derivative is dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n): the discrete adjoint, exact for the
+discrete solution to the Newton tolerance. Reverse mode recomputes each step's linearization in
+the backward pass (`jax.checkpoint`), keeping only x* and the factorization of S per step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.scipy.linalg as jsl
+from jax.ad_checkpoint import checkpoint_name
+import numpy as np
+
+from ..errors import ModelError, Problem, SimulationError
+from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, GeneralizedAlpha,
+                                             initial_state, step_equations, with_prescribed)
+from ..kane.constraints import constraint_jacobian, constraints
+from ..kane.kinematics import nodal_vector
+from ..model.model import Model
+from ..model.names import parse_node
+from ..parameters import parameter_function
+from ..spec import Mechanism
+from .simulate import _check_settings
+
+
+class TracedSolution(eqx.Module):
+    """A transient solution as jax arrays, for responses that are differentiated.
+
+    Attributes: t (n_s,) [s]; q, qd, qdd (n_s, n_full); lam (n_s, n_c); code: 0 if every step
+    converged. Methods give named outputs as jax arrays (differentiable).
+    """
+
+    model: Model
+    t: jax.Array
+    q: jax.Array
+    qd: jax.Array
+    qdd: jax.Array
+    lam: jax.Array
+    code: jax.Array
+
+    def joint(self, name: str):
+        """(coordinate, speed) of joint `name` over time [rad or m, /s]."""
+        c = self.model.top.joints[self.model.names.joint(name)].coord
+        if c < 0:
+            raise KeyError(f"joint {name!r} has no coordinate")
+        return self.q[:, c], self.qd[:, c]
+
+    def node_displacement(self, link: str, at: str = "tip"):
+        """Link-frame elastic coordinates (u_x, u_y, θ) of a node, (n_s, 3) [m, m, rad]."""
+        lk = self.model.top.links[self.model.names.link(link)]
+        k = parse_node(at, lk.n_elem)
+        if k is None:
+            raise KeyError(f"{at!r} is not a node of link {link!r}")
+        return jax.vmap(lambda q: nodal_vector(self.model, q))(self.q)[:, lk.node0 + k]
+
+    def fibre_stress(self, link: str):
+        """Fibre stress σ = N/A ∓ M c/I [Pa] at the nodes of `link`, (n_s, n_nodes, 2) for the
+        +c and −c sides (as `flexlink.results.stresses`: node values are the mean of the
+        element ends meeting there). Needs the link's A, I (or E) and fibre distance."""
+        from ..elements.beam2d import section_resultants
+
+        lk = self.model.top.links[self.model.names.link(link)]
+        sl = slice(lk.elem0, lk.elem0 + lk.n_elem)
+        p = self.model.p
+        a, i, c = p.section_A[sl], p.section_I[sl], p.section_c[sl]
+        elems = jax.tree_util.tree_map(lambda x: x[sl], p.elements)
+        dofs = self.model.top.elem_dof_array()[sl]
+        geometric = self.model.top.formulation != "linear"
+
+        def at_q(q):
+            ue = nodal_vector(self.model, q).reshape(-1)[dofs]
+
+            def one(el, u, aa, ii, cc):
+                out = []
+                for xi in (0.0, 1.0):
+                    n, m, _, _ = section_resultants(el, u, xi, geometric=geometric)
+                    out.append(jnp.stack([n / aa - m * cc / ii, n / aa + m * cc / ii]))
+                return jnp.stack(out)                      # (2 ends, 2 sides)
+
+            ends = jax.vmap(one)(elems, ue, a, i, c)      # (n_e, 2, 2)
+            nodes = jnp.zeros((lk.n_elem + 1, 2)).at[:-1].add(ends[:, 0]).at[1:].add(ends[:, 1])
+            count = jnp.zeros(lk.n_elem + 1).at[:-1].add(1.0).at[1:].add(1.0)
+            return nodes / count[:, None]
+
+        return jax.vmap(at_q)(self.q)
+
+    @staticmethod
+    def peak(x):
+        """max |x| over all entries (a peak response)."""
+        return jnp.max(jnp.abs(x))
+
+
+def _assembly_correction(model: Model, t0, q_star, qd_star):
+    """Closed loops: positions and speeds assembled at q*, q̇* (concrete, from
+    `assembly.assemble`) made differentiable in the parameters by one least-squares Newton
+    correction on the free joint coordinates with the constraint Jacobian held constant."""
+    from .assembly import joint_block
+
+    jb = joint_block(model)
+    if model.top.n_constraints == 0 or jb.size == 0:
+        return q_star, qd_star
+    t0 = jnp.asarray(t0, dtype=float)
+    q, qd, _ = with_prescribed(model, t0, q_star, qd_star, jnp.zeros_like(q_star))
+    pinv = jnp.linalg.pinv(jax.lax.stop_gradient(constraint_jacobian(model, q)[:, jb]))
+    q = q.at[jb].add(-pinv @ constraints(model, q))
+    qd = qd.at[jb].add(-pinv @ (constraint_jacobian(model, q) @ qd))
+    return q, qd
+
+
+def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
+                              integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
+                              q0=None, qd0=None, save_every: int = 1) -> TracedSolution:
+    """A transient run as a pure jax function, differentiable in forward and reverse mode
+    through every parameter inside `model.p` (module doc). q0, qd0: full initial state (for
+    closed loops an assembled one, see `sensitivity`); save_every: keep every k-th step."""
+    integ = integrator or GeneralizedAlpha()
+    free = np.asarray(model.top.free, dtype=np.int32)
+    nx = free.size + model.top.n_constraints
+    h = jnp.asarray(dt, dtype=float)
+    q0 = model.p.q0 if q0 is None else q0
+    qd0 = model.p.qd0 if qd0 is None else qd0
+    st0 = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0)
+    sg = jax.lax.stop_gradient
+
+    def newton(eq):
+        """Full Newton on values without derivatives; returns x* and the factorization of the
+        iteration matrix of the last iteration (at a point within the tolerance of x*)."""
+        nf = free.size
+
+        def body(c):
+            x, _, it, _, _ = c
+            res, s = eq.evaluate(x, True)
+            lu = jsl.lu_factor(s)
+            dx = -jsl.lu_solve(lu, res)
+            x = x + dx
+            q_new = eq.q_pred + eq.cK * x[:nf]
+            err = jnp.max(jnp.abs(eq.cK * dx[:nf]) / (integ.atol + integ.rtol * jnp.abs(q_new)),
+                          initial=0.0)
+            if model.top.n_constraints:
+                err = jnp.maximum(err, jnp.max(jnp.abs(eq.cK * res[nf:])) / integ.atol)
+            finite = jnp.all(jnp.isfinite(x))
+            return x, lu, it + 1, (err <= 1.0) | ~finite, finite
+
+        init = (eq.x0, (jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32)), 0,
+                jnp.asarray(False), jnp.asarray(True))
+        x, lu, it, done, finite = jax.lax.while_loop(
+            lambda c: (~c[3]) & (c[2] < integ.max_iter), body, init)
+        code = jnp.where(~finite, NON_FINITE, jnp.where(done, OK, NOT_CONVERGED))
+        return x, lu, code
+
+    def step(carry, _):
+        st, code = carry
+        x_star, lu, cd = newton(step_equations(sg(model), integ, sg(st), h))
+        x_star = checkpoint_name(x_star, "x_star")
+        lu = checkpoint_name(lu, "lu")
+        eq = step_equations(model, integ, st, h)                # with derivatives
+        x = x_star - jsl.lu_solve(lu, eq.evaluate(x_star, False)[0])
+        return (eq.finish(x), jnp.maximum(code, cd)), None
+
+    policy = jax.checkpoint_policies.save_only_these_names("x_star", "lu")
+    step = jax.checkpoint(step, policy=policy)
+
+    def block(carry, _):
+        carry, _ = jax.lax.scan(step, carry, None, length=save_every)
+        s = carry[0]
+        return carry, (s.t, s.q, s.qd, s.qdd, s.lam)
+
+    (st, code), out = jax.lax.scan(block, (st0, jnp.asarray(OK)), None,
+                                   length=n_steps // save_every)
+    cat = [jnp.concatenate([first[None], o]) for first, o in
+           zip((st0.t, st0.q, st0.qd, st0.qdd, st0.lam), out)]
+    return TracedSolution(model, *cat, code)
+
+
+@dataclass
+class SensitivityResult:
+    """value: the response; gradient: {parameter path: d value / d parameter};
+    parameters: {path: the value it was taken at}; mode: 'forward' | 'reverse'."""
+
+    value: float
+    gradient: dict[str, float]
+    parameters: dict[str, float]
+    mode: str
+
+    def __repr__(self):
+        g = ", ".join(f"d/d{k} = {v:.6g}" for k, v in self.gradient.items())
+        return f"SensitivityResult(value={self.value:.6g}, {g}, mode={self.mode!r})"
+
+
+def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
+                response: Callable, *, analysis: str = "transient", t_end: float | None = None,
+                dt: float | None = None, mode: str = "reverse", formulation: str = "coupled",
+                integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
+                save_every: int = 1, q=None, t: float = 0.0) -> SensitivityResult:
+    """The value of a scalar `response` and its exact derivatives with respect to the named
+    `parameters` (paths as in `flexlink.parameters`, e.g. 'rod.diameter').
+
+    analysis='transient' (needs t_end, dt): response(TracedSolution) → scalar, e.g.
+        ``lambda s: s.peak(s.node_displacement("rod", "mid")[:, 1])``.
+    analysis='modes': response(ω [rad/s] of the undamped modes K x = ω² M x, ascending,
+        linearized at time t about q — default: the static (steady) equilibrium from
+        `solve_static`, itself differentiated) → scalar, e.g. ``lambda w: w[0]``; open chains
+        only.
+    mode: 'reverse' (one backward pass for all parameters) or 'forward' (one pass per
+        parameter); both exact to the Newton tolerance.
+    Returns a `SensitivityResult`. Raises `SimulationError` if a step did not converge, and
+    `ModelError` for unknown or non-differentiable parameters.
+    """
+    params = list(parameters)
+    fn, model = parameter_function(mechanism, params, formulation)
+    from .. import parameters as _p
+    x0 = jnp.asarray([_p.get_parameter(mechanism, p) for p in params], dtype=float)
+    if mode not in ("forward", "reverse"):
+        raise ModelError([Problem("sensitivity", f"mode must be 'forward' or 'reverse', got "
+                                  f"{mode!r}", "choose one of those")])
+
+    if analysis == "transient":
+        if t_end is None or dt is None:
+            raise ModelError([Problem("sensitivity", "a transient response needs t_end and dt",
+                                      "give t_end=… and dt=… in s")])
+        _check_settings(t0, t_end, dt, save_every)
+        n_steps = int(round((t_end - t0) / dt))
+        n_steps -= n_steps % save_every
+        q_star, qd_star = model.p.q0, model.p.qd0
+        if model.top.n_constraints:
+            from .assembly import assemble
+            q_star, qd_star = (jnp.asarray(v) for v in assemble(model, t0, q_star, qd_star))
+
+        def objective(x):
+            m = Model(top=model.top, p=fn(x), names=model.names)
+            q0, qd0 = _assembly_correction(m, t0, q_star, qd_star)
+            sol = differentiable_trajectory(m, dt, n_steps, integrator=integrator, t0=t0,
+                                            q0=q0, qd0=qd0, save_every=save_every)
+            return response(sol), sol.code
+    elif analysis == "modes":
+        if model.top.n_constraints:
+            raise ModelError([Problem("sensitivity", "frequency sensitivities are built for "
+                                      "open chains only", "cut no joints, or use a transient "
+                                      "response")])
+        if q is None:
+            from .static import solve_static
+            q_star = jnp.asarray(solve_static(model, t).q)
+        else:
+            q_star = jnp.asarray(q, dtype=float)
+
+        def objective(x):
+            m = Model(top=model.top, p=fn(x), names=model.names)
+            q_lin = _equilibrium_correction(m, q_star, t) if q is None else q_star
+            return response(_frequencies(m, q_lin, t)), jnp.asarray(OK)
+    else:
+        raise ModelError([Problem("sensitivity", f"analysis must be 'transient' or 'modes', "
+                                  f"got {analysis!r}", "choose one of those")])
+
+    if mode == "reverse":
+        (val, code), grad = jax.jit(jax.value_and_grad(objective, has_aux=True))(x0)
+    else:
+        def fwd(x):
+            val, code = objective(x)
+            return val, (val, code)
+
+        jac, (val, code) = jax.jit(jax.jacfwd(fwd, has_aux=True))(x0)
+        grad = jac
+    if int(code) != OK:
+        raise SimulationError("a time step did not converge in the sensitivity run",
+                              remedy="reduce dt, or check the run with flexlink.simulate")
+    val, grad = float(val), np.asarray(grad, dtype=float)
+    if not (np.isfinite(val) and np.all(np.isfinite(grad))):
+        raise SimulationError("the response or its gradient is not finite (NaN or inf)",
+                              remedy="check that the response is defined (e.g. fibre stresses "
+                                     "need A, I and fibre_distance of the link)")
+    return SensitivityResult(val, dict(zip(params, grad.tolist())),
+                             dict(zip(params, np.asarray(x0).tolist())), mode)
+
+
+def _equilibrium_correction(model: Model, q_star, t):
+    """The static equilibrium q* (concrete, from `solve_static`) made differentiable in the
+    parameters by one Newton correction with the stiffness matrix at q* held constant."""
+    from ..kane.residual import residual, tangent
+
+    free = np.asarray(model.top.free, dtype=np.int32)
+    zero = jnp.zeros_like(q_star)
+    t = jnp.asarray(t, dtype=float)
+    q, qd, _ = with_prescribed(model, t, q_star, zero, zero)
+    k = jax.lax.stop_gradient(tangent(model, q, qd, zero, t, 1.0, 0.0, 0.0)[free])
+    return q.at[free].add(-jnp.linalg.solve(k, residual(model, q, qd, zero, t)[free]))
+
+
+def _frequencies(model: Model, q, t):
+    """Undamped natural frequencies ω [rad/s] (ascending) of K x = ω² M x about q at time t
+    (the drives' speeds at t included), as a differentiable jax function (Cholesky of M,
+    symmetric eigenvalues)."""
+    from ..kane.residual import tangent
+
+    free = np.asarray(model.top.free, dtype=np.int32)
+    zero = jnp.zeros_like(q)
+    t = jnp.asarray(t, dtype=float)
+    q, qd, _ = with_prescribed(model, t, q, zero, zero)
+    m = tangent(model, q, qd, zero, t, 0.0, 0.0, 1.0)[free]
+    k = tangent(model, q, qd, zero, t, 1.0, 0.0, 0.0)[free]
+    m, k = 0.5 * (m + m.T), 0.5 * (k + k.T)
+    chol = jnp.linalg.cholesky(m)
+    a = jsl.solve_triangular(chol, jsl.solve_triangular(chol, k, lower=True).T, lower=True)
+    w2 = jnp.linalg.eigvalsh(0.5 * (a + a.T))
+    return jnp.sqrt(jnp.maximum(w2, 0.0))
