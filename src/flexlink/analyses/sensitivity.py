@@ -68,10 +68,9 @@ class TracedSolution(eqx.Module):
             raise KeyError(f"{at!r} is not a node of link {link!r}")
         return jax.vmap(lambda q: nodal_vector(self.model, q))(self.q)[:, lk.node0 + k]
 
-    def fibre_stress(self, link: str):
-        """Fibre stress σ = N/A ∓ M c/I [Pa] at the nodes of `link`, (n_s, n_nodes, 2) for the
-        +c and −c sides (as `flexlink.results.stresses`: node values are the mean of the
-        element ends meeting there). Needs the link's A, I (or E) and fibre distance."""
+    def _stress_parts(self, link: str):
+        """(N/A, M c/I) at the nodes of `link`, each (n_s, n_nodes) [Pa] (node values are the
+        mean of the element ends meeting there, as in `flexlink.results.stresses`)."""
         from ..elements.beam2d import section_resultants
 
         lk = self.model.top.links[self.model.names.link(link)]
@@ -81,6 +80,7 @@ class TracedSolution(eqx.Module):
         elems = jax.tree_util.tree_map(lambda x: x[sl], p.elements)
         dofs = self.model.top.elem_dof_array()[sl]
         geometric = self.model.top.formulation != "linear"
+        count = jnp.zeros(lk.n_elem + 1).at[:-1].add(1.0).at[1:].add(1.0)
 
         def at_q(q):
             ue = nodal_vector(self.model, q).reshape(-1)[dofs]
@@ -89,15 +89,26 @@ class TracedSolution(eqx.Module):
                 out = []
                 for xi in (0.0, 1.0):
                     n, m, _, _ = section_resultants(el, u, xi, geometric=geometric)
-                    out.append(jnp.stack([n / aa - m * cc / ii, n / aa + m * cc / ii]))
-                return jnp.stack(out)                      # (2 ends, 2 sides)
+                    out.append(jnp.stack([n / aa, m * cc / ii]))
+                return jnp.stack(out)                      # (2 ends, 2 parts)
 
             ends = jax.vmap(one)(elems, ue, a, i, c)      # (n_e, 2, 2)
             nodes = jnp.zeros((lk.n_elem + 1, 2)).at[:-1].add(ends[:, 0]).at[1:].add(ends[:, 1])
-            count = jnp.zeros(lk.n_elem + 1).at[:-1].add(1.0).at[1:].add(1.0)
             return nodes / count[:, None]
 
-        return jax.vmap(at_q)(self.q)
+        parts = jax.vmap(at_q)(self.q)
+        return parts[..., 0], parts[..., 1]
+
+    def fibre_stress(self, link: str):
+        """Fibre stress σ = N/A ∓ M c/I [Pa] at the nodes of `link`, (n_s, n_nodes, 2) for the
+        +c and −c sides (as `flexlink.results.stresses`). Needs the link's A, I (or E) and
+        fibre distance c (or its diameter)."""
+        axial, bending = self._stress_parts(link)
+        return jnp.stack([axial - bending, axial + bending], axis=-1)
+
+    def bending_stress(self, link: str):
+        """Bending part M c / I [Pa] of the fibre stress at the nodes of `link`, (n_s, n_nodes)."""
+        return self._stress_parts(link)[1]
 
     @staticmethod
     def peak(x):

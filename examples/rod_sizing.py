@@ -1,0 +1,84 @@
+"""Size the slider-crank's elastic rod: minimum mass with the peak bending stress under a limit.
+
+    python3 examples/rod_sizing.py [--limit 40e6] [--turns 1]
+
+The design variable is the diameter d of the rod's solid circular section. The mass ρ π d² L / 4
+falls with d, the peak bending stress max |M c / I| over one crank turn at 150 rad/s rises as
+d shrinks (the inertia load goes as d², the section modulus as d³). SciPy's SLSQP finds the
+smallest d that keeps the stress under the limit, with exact gradients of the peak stress from
+`flexlink.sensitivity` (reverse mode, one backward pass per design).
+
+What it should reproduce: the stress constraint is active at the optimum (peak stress = limit
+to 0.1 %, checked against an independent `flexlink.simulate` run and the stress
+post-processor), and the optimizer converges in a handful of gradient evaluations.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+from scipy.optimize import minimize
+
+import flexlink as fl
+from flexlink.library import slider_crank
+from flexlink.parameters import with_parameters
+from flexlink.results.stresses import link_stresses
+
+SPEED = 150.0          # crank speed [rad/s]
+DT = 5e-5              # time step [s]
+
+
+def peak_bending(mech, t_end):
+    """Peak bending stress [Pa] and its derivative with respect to the rod diameter [Pa/m]."""
+    s = fl.sensitivity(mech, ["rod.diameter"], lambda sol: sol.peak(sol.bending_stress("rod")),
+                       t_end=t_end, dt=DT, mode="reverse")
+    return s.value, s.gradient["rod.diameter"]
+
+
+def main(limit: float = 40e6, turns: float = 1.0, d0: float = 6e-3):
+    base = slider_crank(crank_speed=SPEED, elements=8)
+    rod = base.item("rod")
+    t_end = turns * 2 * math.pi / SPEED
+    cache: dict[float, tuple[float, float]] = {}
+    calls = []
+
+    def stress(d):
+        d = float(d[0])
+        if d not in cache:
+            cache[d] = peak_bending(with_parameters(base, {"rod.diameter": d}), t_end)
+            calls.append((d, cache[d][0]))
+            print(f"  d = {d * 1e3:8.4f} mm   peak bending stress = {cache[d][0] / 1e6:9.4f} MPa"
+                  f"   dσ/dd = {cache[d][1] / 1e9:9.4f} MPa/mm")
+        return cache[d]
+
+    mass = lambda d: rod.density * math.pi * d[0] ** 2 / 4 * rod.length          # noqa: E731
+    dmass = lambda d: np.array([rod.density * math.pi * d[0] / 2 * rod.length])  # noqa: E731
+    cons = {"type": "ineq",
+            "fun": lambda d: np.array([1.0 - stress(d)[0] / limit]),
+            "jac": lambda d: np.array([[-stress(d)[1] / limit]])}
+    # scale the variable to mm so SLSQP's steps are O(1)
+    res = minimize(lambda x: mass(x * 1e-3) * 1e3, [d0 * 1e3],
+                   jac=lambda x: dmass(x * 1e-3),
+                   constraints=[{"type": "ineq", "fun": lambda x: cons["fun"](x * 1e-3),
+                                 "jac": lambda x: cons["jac"](x * 1e-3) * 1e-3}],
+                   bounds=[(1.0, 20.0)], method="SLSQP", options={"ftol": 1e-10})
+    d_opt = float(res.x[0]) * 1e-3
+    # independent check: a plain run and the stress post-processor at the optimum
+    mech = with_parameters(base, {"rod.diameter": d_opt})
+    model = mech.compile()
+    sol = fl.simulate(model, t_end, DT)
+    ls = link_stresses(model, sol.q, mech)["rod"]
+    check = float(np.max(np.abs(ls.M * ls.section["c"] / ls.section["I"])))
+    print(f"optimum d = {d_opt * 1e3:.4f} mm, rod mass = {mass([d_opt]) * 1e3:.3f} g "
+          f"({res.nit} SLSQP iterations, {len(calls)} stress evaluations, success={res.success})")
+    print(f"peak bending stress at the optimum: {check / 1e6:.4f} MPa (limit {limit / 1e6:g} MPa)")
+    return d_opt, check, res
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--limit", type=float, default=40e6, help="stress limit [Pa]")
+    ap.add_argument("--turns", type=float, default=1.0, help="crank turns simulated")
+    a = ap.parse_args()
+    main(a.limit, a.turns)

@@ -1,0 +1,77 @@
+"""flexlink.sensitivity equals central finite differences (1e-5 relative) for a deflection, a
+stress and a frequency, in forward and reverse mode."""
+import numpy as np
+import pytest
+
+import flexlink as fl
+from flexlink.library import slider_crank, spin_up_beam, spinning_beam
+from flexlink.parameters import with_parameters
+from flexlink.results.stresses import link_stresses
+
+TIGHT = fl.GeneralizedAlpha(atol=1e-14, rtol=1e-13)
+
+
+def central(f, mech, path, x, rel=1e-4):
+    h = abs(x) * rel
+    return (f(with_parameters(mech, {path: x + h})) - f(with_parameters(mech, {path: x - h}))) / (2 * h)
+
+
+@pytest.mark.parametrize("mode", ["reverse", pytest.param("forward", marks=pytest.mark.slow)])
+def test_tip_deflection_of_spin_up_beam(mode):
+    m = spin_up_beam(elements=2)
+    t_end, dt = 2.0, 1e-2
+    sens = fl.sensitivity(m, ["beam.EI", "beam.mass_per_length", "hub.drive.final_speed"],
+                          lambda s: s.node_displacement("beam", "tip")[-1, 1],
+                          t_end=t_end, dt=dt, mode=mode)
+
+    def tip(mech):
+        sol = fl.simulate(mech.compile(), t_end, dt, integrator=TIGHT)
+        return sol.node_displacement("beam", "tip")[-1, 1]
+
+    assert sens.value == pytest.approx(tip(m), rel=1e-8)
+    for path, g in sens.gradient.items():
+        fd = central(tip, m, path, sens.parameters[path])
+        assert g == pytest.approx(fd, rel=1e-5), path
+        assert abs(g) > 0
+
+
+def test_peak_fibre_stress_of_slider_crank_rod():
+    m = slider_crank(elements=4)
+    t_end, dt = 0.01, 1e-4
+    sens = fl.sensitivity(m, ["rod.diameter", "crank_joint.drive.speed"],
+                          lambda s: s.peak(s.fibre_stress("rod")), t_end=t_end, dt=dt)
+
+    def peak(mech):
+        model = mech.compile()
+        sol = fl.simulate(model, t_end, dt, integrator=TIGHT)
+        return link_stresses(model, sol.q, mech)["rod"].envelope()["sigma_max"]
+
+    assert sens.value == pytest.approx(peak(m), rel=1e-7)
+    for path, g in sens.gradient.items():
+        assert g == pytest.approx(central(peak, m, path, sens.parameters[path]), rel=1e-5), path
+
+
+@pytest.mark.parametrize("mode", ["reverse", "forward"])
+def test_first_frequency_of_spinning_beam(mode):
+    m = spinning_beam(speed=3.0, elements=6)
+    sens = fl.sensitivity(m, ["beam.EI", "hub.drive.speed", "beam.length"], lambda w: w[0],
+                          analysis="modes", mode=mode)
+
+    def w1(mech):
+        return float(fl.modes(mech.compile(), gyroscopic=False).frequencies[0])
+
+    assert sens.value == pytest.approx(w1(m), rel=1e-9)
+    for path, g in sens.gradient.items():
+        assert g == pytest.approx(central(w1, m, path, sens.parameters[path]), rel=1e-5), path
+    # the speed stiffens the beam: ω₁ grows with the hub speed
+    assert sens.gradient["hub.drive.speed"] > 0
+
+
+def test_bad_requests():
+    m = spin_up_beam(elements=2)
+    with pytest.raises(fl.ModelError, match="integer"):
+        fl.sensitivity(m, ["beam.elements"], lambda s: s.q[-1, 0], t_end=0.1, dt=0.01)
+    with pytest.raises(fl.ModelError, match="t_end and dt"):
+        fl.sensitivity(m, ["beam.EI"], lambda s: s.q[-1, 0])
+    with pytest.raises(fl.ModelError, match="mode"):
+        fl.sensitivity(m, ["beam.EI"], lambda s: s.q[-1, 0], t_end=0.1, dt=0.01, mode="sideways")
