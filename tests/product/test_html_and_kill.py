@@ -14,7 +14,7 @@ import pytest
 from typer.testing import CliRunner
 
 from flexlink.cli import app
-from flexlink.io.netcdf import load_results
+from flexlink.io.netcdf import load_results, write_results
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "spin_up_beam.toml"
 CHROMIUM = "/usr/bin/chromium"
@@ -162,3 +162,7 @@ def test_sigkill_leaves_old_or_complete_new_results(base, tmp_path):
         outcomes.append((when, which, strays, seen if when == "writing" else None))
         old = ds
     print("SIGKILL outcomes:", outcomes)
+    # the next write to the same path removes the temp file a killed writer left behind
+    write_results(old, out)
+    assert not _strays(tmp_path), _strays(tmp_path)
+    assert load_results(out)["time"].size == old["time"].size

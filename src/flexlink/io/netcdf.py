@@ -6,10 +6,43 @@ import tempfile
 from pathlib import Path
 
 
+def _temp_prefix(path: Path) -> str:
+    return f".{path.name}.pid{os.getpid()}."
+
+
+def remove_stale_temps(path: Path) -> list[Path]:
+    """Remove the hidden temp files ``.<name>.pid<PID>.*.tmp`` next to `path` that a killed
+    writer left behind (those whose process no longer runs). Returns the removed paths."""
+    path = Path(path)
+    removed = []
+    folder = path.parent if str(path.parent) else Path(".")
+    for tmp in folder.glob(f".{path.name}.pid*.tmp"):
+        try:
+            pid = int(tmp.name[len(path.name) + 5:].split(".", 1)[0])
+        except ValueError:
+            continue
+        if pid == os.getpid():
+            continue
+        try:
+            os.kill(pid, 0)
+            continue              # its writer still runs
+        except ProcessLookupError:
+            pass
+        except PermissionError:
+            continue
+        try:
+            tmp.unlink()
+            removed.append(tmp)
+        except OSError:
+            pass
+    return removed
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write `data` to `path` atomically: temp file in the same folder, fsync, os.replace."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    remove_stale_temps(path)
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent or ".")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -38,14 +71,16 @@ def _clean_attrs(attrs: dict) -> dict:
 def write_results(ds, path) -> Path:
     """Write an xarray Dataset as NetCDF-4 (netCDF4 library) to `path` atomically: a temp file in the
     same folder is written, fsync'ed and renamed over `path`, so a crash never leaves a
-    half-written results file. Returns the path."""
+    half-written results file; temp files of writers killed earlier are removed first.
+    Returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     ds = ds.copy()
     ds.attrs = _clean_attrs(ds.attrs)
     for v in ds.variables.values():
         v.attrs = _clean_attrs(v.attrs)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    remove_stale_temps(path)
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path), suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")

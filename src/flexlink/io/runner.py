@@ -74,10 +74,18 @@ def _summary_transient(console, sol, ds, wall):
         console.print(f"  constraint drift max |g|: {sol.constraint_drift():.3e}", markup=False)
     t = ds["time"].values
     for lt in sol.model.top.links:
-        for comp in ("axial", "transverse"):
-            v = ds[f"{lt.name}_tip_{comp}"].values
+        # in the chord frame the tip's transverse displacement is zero by definition: report
+        # the largest transverse displacement along the link instead
+        rows = [("tip axial", ds[f"{lt.name}_tip_axial"].values)]
+        if lt.reference == "chord":
+            w = ds[f"{lt.name}_transverse"].values                 # (time, node)
+            node = int(np.argmax(np.max(np.abs(w), axis=0)))
+            rows.append((f"node {node} transverse (chord frame)", w[:, node]))
+        else:
+            rows.append(("tip transverse", ds[f"{lt.name}_tip_transverse"].values))
+        for what, v in rows:
             k = int(np.argmax(np.abs(v)))
-            console.print(f"  {lt.name} tip {comp} displacement: peak {v[k]:+.5e} m at "
+            console.print(f"  {lt.name} {what} displacement: peak {v[k]:+.5e} m at "
                           f"t = {t[k]:.4g} s (min {v.min():+.4e}, max {v.max():+.4e})",
                           markup=False)
         env = ds.get(f"{lt.name}_sigma_envelope")
