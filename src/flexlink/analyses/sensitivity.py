@@ -6,8 +6,9 @@
         t_end=0.05, dt=1e-5, mode="reverse")
     sens.value, sens.gradient["rod.diameter"]
 
-How: every time step solves F(x; x_n, p) = 0 by full Newton (the generalized-α step of
-`simulate`, run on values without derivatives). Derivatives then follow from the implicit
+How: every time step solves F(x; x_n, p) = 0 by Newton (the generalized-α step of `simulate`,
+run on values without derivatives; modified Newton with the matrix of the previous step, then
+one iteration with the exact matrix at the solution, which also serves the next step). Derivatives then follow from the implicit
 function theorem at the converged x*: the step returns x = x* − S⁻¹ F(x*; x_n, p) with S the
 exact iteration matrix ∂F/∂x at x* held constant. Its value is x* (one more Newton correction),
 its derivative is dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n): the discrete adjoint, exact for the
@@ -148,15 +149,22 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
     st0 = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0)
     sg = jax.lax.stop_gradient
 
-    def newton(eq):
-        """Full Newton on values without derivatives; returns x* and the factorization of the
-        iteration matrix of the last iteration (at a point within the tolerance of x*)."""
+    def newton(eq, lu):
+        """Modified Newton on values without derivatives, starting from the factorization `lu`
+        of the previous step (refreshed when the contraction is slow); once converged, one
+        last iteration with the exact matrix at the solution. Returns x*, the factorization of
+        that exact matrix (for the derivative, and the next step) and a result code."""
         nf = free.size
 
         def body(c):
-            x, _, it, _, _ = c
-            res, s = eq.evaluate(x, True)
-            lu = jsl.lu_factor(s)
+            x, lu, it, conv, dprev, stale, _ = c
+            refresh = stale | conv
+
+            def fresh(x):
+                res, s_mat = eq.evaluate(x, True)
+                return res, jsl.lu_factor(s_mat)
+
+            res, lu = jax.lax.cond(refresh, fresh, lambda x: (eq.evaluate(x, False)[0], lu), x)
             dx = -jsl.lu_solve(lu, res)
             x = x + dx
             q_new = eq.q_pred + eq.cK * x[:nf]
@@ -164,24 +172,28 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
                           initial=0.0)
             if model.top.n_constraints:
                 err = jnp.maximum(err, jnp.max(jnp.abs(eq.cK * res[nf:])) / integ.atol)
+            dnorm = jnp.linalg.norm(dx)
             finite = jnp.all(jnp.isfinite(x))
-            return x, lu, it + 1, (err <= 1.0) | ~finite, finite
+            done = conv | ~finite          # this was the exact iteration at the solution
+            return (x, lu, it + 1, (err <= 1.0) & finite, dnorm,
+                    dnorm > integ.contraction * dprev, done)
 
-        init = (eq.x0, (jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32)), 0,
-                jnp.asarray(False), jnp.asarray(True))
-        x, lu, it, done, finite = jax.lax.while_loop(
-            lambda c: (~c[3]) & (c[2] < integ.max_iter), body, init)
+        init = (eq.x0, lu, 0, jnp.asarray(False), jnp.asarray(jnp.inf), ~jnp.any(lu[0] != 0),
+                jnp.asarray(False))
+        x, lu, it, conv, _, _, done = jax.lax.while_loop(
+            lambda c: (~c[6]) & (c[2] < 2 * integ.max_iter), body, init)
+        finite = jnp.all(jnp.isfinite(x))
         code = jnp.where(~finite, NON_FINITE, jnp.where(done, OK, NOT_CONVERGED))
         return x, lu, code
 
     def step(carry, _):
-        st, code = carry
-        x_star, lu, cd = newton(step_equations(sg(model), integ, sg(st), h))
+        st, lu, code = carry
+        x_star, lu, cd = newton(step_equations(sg(model), integ, sg(st), h), sg(lu))
         x_star = checkpoint_name(x_star, "x_star")
         lu = checkpoint_name(lu, "lu")
         eq = step_equations(model, integ, st, h)                # with derivatives
         x = x_star - jsl.lu_solve(lu, eq.evaluate(x_star, False)[0])
-        return (eq.finish(x), jnp.maximum(code, cd)), None
+        return (eq.finish(x), lu, jnp.maximum(code, cd)), None
 
     policy = jax.checkpoint_policies.save_only_these_names("x_star", "lu")
     step = jax.checkpoint(step, policy=policy)
@@ -191,8 +203,9 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
         s = carry[0]
         return carry, (s.t, s.q, s.qd, s.qdd, s.lam)
 
-    (st, code), out = jax.lax.scan(block, (st0, jnp.asarray(OK)), None,
-                                   length=n_steps // save_every)
+    lu0 = (jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32))
+    (st, _, code), out = jax.lax.scan(block, (st0, lu0, jnp.asarray(OK)), None,
+                                      length=n_steps // save_every)
     cat = [jnp.concatenate([first[None], o]) for first, o in
            zip((st0.t, st0.q, st0.qd, st0.qdd, st0.lam), out)]
     return TracedSolution(model, *cat, code)
