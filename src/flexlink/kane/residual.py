@@ -112,18 +112,35 @@ def residual(model: Model, q, qd, qdd, t):
 def tangent(model: Model, q, qd, qdd, t, cK, cC, cM):
     """Exact ∂r/∂δ (n_full, n_free) for q = q + cK δ, q̇ = q̇ + cC δ, q̈ = q̈ + cM δ on the free
     coordinates: cM M + cC C + cK K, from element-level Jacobians."""
+    return tangent_columns(model, q, qd, qdd, t, cK, cC, cM, model.top.free)[0]
+
+
+def tangent_columns(model: Model, q, qd, qdd, t, cK, cC, cM, cols):
+    """Columns `cols` of the exact tangent, and the element Jacobians they are built from.
+
+    Args:
+        model, q, qd, qdd, t: the state (full vectors) and time [s].
+        cK, cC, cM: weights of ∂/∂q, ∂/∂q̇, ∂/∂q̈ (q = q + cK δ, q̇ = q̇ + cC δ, q̈ = q̈ + cM δ).
+        cols: indices into q_full (static sequence of ints, free coordinates).
+    Returns:
+        (s, eu): s = ∂r/∂δ_cols (n_full, len(cols)); eu (n_e, 9, 6) the element Jacobians
+        cK ∂f_e/∂u^e + cC ∂f_e/∂u̇^e + cM ∂f_e/∂ü^e of the local forces (rows: 3 pose, 6 nodal)
+        with respect to the element's link-frame nodal coordinates. The cost is
+        O(n_full · len(cols)): with a few columns it is linear in the model size.
+    """
     top, prm = model.top, model.p
-    free = np.asarray(top.free, dtype=np.int32)
-    nf = free.size
+    cols = np.asarray(cols, dtype=np.int32)
+    nf = cols.size
 
     def shift(d):
-        return (q.at[free].add(cK * d), qd.at[free].add(cC * d), qdd.at[free].add(cM * d))
+        return (q.at[cols].add(cK * d), qd.at[cols].add(cC * d), qdd.at[cols].add(cM * d))
 
     zero = jnp.zeros(nf)
     dP = jax.jacfwd(lambda d: pose_rates(model, *shift(d)))(zero)     # 3 × (n_b, 3, nf)
     n_b = len(top.bodies)
     x_pose = jnp.zeros((n_b, 3, nf))
     x_nodal = jnp.zeros((3 * top.n_nodes, nf))
+    eu = jnp.zeros((0, 9, 6))
     if len(top.elem_body):
         z, zd, zdd = element_states(model, q, qd, qdd)
 
@@ -136,7 +153,7 @@ def tangent(model: Model, q, qd, qdd, t, cK, cC, cM):
                + jnp.einsum("eij,ejk->eik", jzd[:, :, :3], dP[1][eb])
                + jnp.einsum("eij,ejk->eik", jzdd[:, :, :3], dP[2][eb]))
         eu = cK * jz[:, :, 3:] + cC * jzd[:, :, 3:] + cM * jzdd[:, :, 3:]      # (n_e, 9, 6)
-        col = _free_column(model)[np.asarray(top.node_dofs)[top.elem_dof_array()]]  # (n_e, 6)
+        col = _column_map(model, cols)[np.asarray(top.node_dofs)[top.elem_dof_array()]]
         dfe = jnp.concatenate([dfe, jnp.zeros((dfe.shape[0], 9, 1))], axis=2)
         e_idx = np.arange(dfe.shape[0])[:, None]
         dfe = dfe.at[e_idx, :, col].add(jnp.swapaxes(eu, 1, 2))[:, :, :nf]
@@ -153,21 +170,25 @@ def tangent(model: Model, q, qd, qdd, t, cK, cC, cM):
             prm.rigid.mass, prm.rigid.inertia, prm.rigid.com, p[rig], pd[rig], pdd[rig])
         x_pose = x_pose.at[rig].add(sum(jnp.einsum("bij,bjk->bik", jb[k], dP[k][rig])
                                         for k in range(3)))
-    _, vjp = jax.vjp(lambda x: _chain(model, x), q)
-    s = jax.vmap(lambda a, b: vjp((a, b.reshape(-1, 3)))[0], in_axes=(2, 1), out_axes=1)(
-        x_pose, x_nodal)
+    if nf:
+        _, vjp = jax.vjp(lambda x: _chain(model, x), q)
+        s = jax.vmap(lambda a, b: vjp((a, b.reshape(-1, 3)))[0], in_axes=(2, 1), out_axes=1)(
+            x_pose, x_nodal)
+    else:
+        s = jnp.zeros((top.n_full, 0))
     # change of the partial velocities with q (second derivatives of the chain), f held fixed
     f_pose, f_nodal = local_forces(model, q, qd, qdd)
     s = s + jax.jacfwd(lambda d: project(model, shift(d)[0], f_pose, f_nodal))(zero)
     s = s - jax.jacfwd(lambda d: applied_force(model, shift(d)[0], shift(d)[1], t))(zero)
-    return s
+    return s, eu
 
 
-def _free_column(model: Model) -> np.ndarray:
-    """Map full coordinate index (and the 'fixed' slot n_full) → free column (nf = none)."""
-    top = model.top
-    out = np.full(top.n_full + 1, len(top.free), dtype=np.int32)
-    out[np.asarray(top.free, dtype=np.int32)] = np.arange(len(top.free))
+def _column_map(model: Model, cols) -> np.ndarray:
+    """Map full coordinate index (and the 'fixed' slot n_full) → position in `cols`
+    (len(cols) = none)."""
+    cols = np.asarray(cols, dtype=np.int32)
+    out = np.full(model.top.n_full + 1, cols.size, dtype=np.int32)
+    out[cols] = np.arange(cols.size)
     return out
 
 
