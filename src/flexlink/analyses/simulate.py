@@ -10,8 +10,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import ModelError, Problem, SimulationError
-from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, GeneralizedAlpha, Matrix, State,
-                                             initial_state, step_with_retry)
+from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, GeneralizedAlpha, Matrix,
+                                             State, empty_matrix, initial_state,
+                                             step_with_retry)
 from ..model.model import Model
 from ..results.solution import Solution
 
@@ -22,13 +23,15 @@ LOCK_RATIO = 1e-6   # σ_min/σ_max of the joint-coordinate constraint block tha
 
 
 def _joint_block_ratio(model: Model, q):
-    from ..kane.constraints import constraint_jacobian
+    from ..kane.constraints import constraints
     from .assembly import joint_block
 
     jb = joint_block(model)
     if model.top.n_constraints == 0 or jb.size == 0:
         return jnp.asarray(1.0)
-    s = jnp.linalg.svd(constraint_jacobian(model, q)[:, jb], compute_uv=False)
+    # only the joint-coordinate columns (a full Jacobian would cost O(n_full²) every step)
+    g_j = jax.jacfwd(lambda d: constraints(model, q.at[jb].add(d)))(jnp.zeros(jb.size))
+    s = jnp.linalg.svd(g_j, compute_uv=False)
     smin = s[-1] if model.top.n_constraints <= jb.size else 0.0   # more rows than columns
     return smin / jnp.maximum(s[0], 1e-300)
 
@@ -126,9 +129,8 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
             q0, qd0 = (jnp.asarray(x) for x in _assemble(model, t0, q0, qd0))
         if not allow_redundant:
             check_redundancy(model, q0)
-    st = _initial(model, jnp.asarray(t0, dtype=float), q0, qd0)
-    nx = len(model.top.free) + model.top.n_constraints
-    mat = Matrix(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32), jnp.asarray(0.0))
+    st = _initial(model, jnp.asarray(t0, dtype=float), q0, qd0, integ)
+    mat = empty_matrix(model, integ)
     carry = _Carry(st, mat, jnp.asarray(OK), jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0))
     blocks = n_steps // save_every
     per_chunk = max(1, -(-blocks // max(chunks, 1)))
@@ -184,8 +186,8 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
 
 
 @eqx.filter_jit
-def _initial(model, t0, q0, qd0):
-    return initial_state(model, t0, q0, qd0)
+def _initial(model, t0, q0, qd0, integ):
+    return initial_state(model, t0, q0, qd0, integ)
 
 
 def trajectory(model: Model, dt, n_steps: int, *, integrator: GeneralizedAlpha | None = None,
@@ -198,9 +200,8 @@ def trajectory(model: Model, dt, n_steps: int, *, integrator: GeneralizedAlpha |
     integ = integrator or GeneralizedAlpha()
     q0 = model.p.q0 if q0 is None else q0
     qd0 = model.p.qd0 if qd0 is None else qd0
-    st = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0)
-    nx = len(model.top.free) + model.top.n_constraints
-    mat = Matrix(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32), jnp.asarray(0.0))
+    st = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0, integ)
+    mat = empty_matrix(model, integ)
     carry = _Carry(st, mat, jnp.asarray(OK), jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0))
     carry, out = _run_chunk.__wrapped__(model, integ, carry, jnp.asarray(dt, dtype=float),
                                         jnp.asarray(n_steps), n_steps, 1)

@@ -10,7 +10,7 @@ while it converges fast), bounded sub-step retries, one jitted `lax.scan` over t
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import equinox as eqx
 import jax
@@ -20,10 +20,16 @@ import numpy as np
 
 from ..kane.constraints import constraint_jacobian, constraints
 from ..kane.residual import residual, tangent
+from ..linalg import structured
 from ..model.model import Model
 
 # failure codes
 OK, NOT_CONVERGED, NON_FINITE = 0, 1, 2
+
+SOLVERS = ("auto", "dense", "banded")
+# "auto" picks the banded solver above this many elements on one link (measured on the spin-up
+# beam, benchmarks/scaling.py: the two cost the same near 16 elements, banded wins above)
+BANDED_MIN_ELEMENTS = 16
 
 
 class GeneralizedAlpha(eqx.Module):
@@ -34,6 +40,11 @@ class GeneralizedAlpha(eqx.Module):
     max_iter: Newton iterations per attempt; modified: reuse the iteration matrix
     (refreshed when the contraction is slower than `contraction`); max_halvings: sub-step
     retries (h/2, h/4, ...) before the run stops with an error.
+    solver: linear solver of the Newton systems: "dense" (LU of the full matrix), "banded"
+    (block-tridiagonal LU along the links + Schur complement of the joint coordinates and
+    multipliers, `flexlink.linalg.structured`; cost linear in the number of elements) or
+    "auto" (banded when a link has more than BANDED_MIN_ELEMENTS elements). Models without
+    elastic coordinates always use the dense solver.
     """
 
     rho_inf: float = eqx.field(static=True, default=0.9)
@@ -43,6 +54,11 @@ class GeneralizedAlpha(eqx.Module):
     modified: bool = eqx.field(static=True, default=True)
     contraction: float = eqx.field(static=True, default=0.3)
     max_halvings: int = eqx.field(static=True, default=3)
+    solver: str = eqx.field(static=True, default="auto")
+
+    def __check_init__(self):
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
 
     def coefficients(self):
         """(α_m, α_f, β, γ) from ρ∞."""
@@ -65,10 +81,59 @@ class State(NamedTuple):
     lam: jax.Array
 
 
-class Matrix(NamedTuple):
+class DenseFactor(NamedTuple):
+    """LU factorization (lu, piv) of the dense iteration matrix."""
+
     lu: jax.Array
     piv: jax.Array
-    h: jax.Array       # step the factorization belongs to (0: invalid)
+
+
+class Matrix(NamedTuple):
+    """Factorized iteration matrix kept in the scan carry: `fac` (a `DenseFactor` or a
+    `structured.StructuredFactor`) and the step h it belongs to (0: invalid)."""
+
+    fac: Any
+    h: jax.Array
+
+
+def solver_layout(model: Model, integ: "GeneralizedAlpha | None" = None):
+    """The `structured.Layout` the banded solver uses for `model` with `integ`'s settings, or
+    None for the dense solver."""
+    choice = "auto" if integ is None else integ.solver
+    if choice == "dense":
+        return None
+    lay = structured.layout(model)
+    if lay is None or choice == "banded":
+        return lay
+    longest = max((lk.n_elem for lk in model.top.links), default=0)
+    return lay if longest > BANDED_MIN_ELEMENTS else None
+
+
+def empty_matrix(model: Model, integ: "GeneralizedAlpha | None" = None) -> Matrix:
+    """An invalid (h = 0) `Matrix` of the right shapes, the initial scan carry."""
+    lay = solver_layout(model, integ)
+    if lay is not None:
+        return Matrix(structured.empty_factor(lay), jnp.asarray(0.0))
+    nx = len(model.top.free) + model.top.n_constraints
+    return Matrix(DenseFactor(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32)),
+                  jnp.asarray(0.0))
+
+
+def factor_matrix(model: Model, lay, q, qd, qdd, lam, t, cK, cC, cM):
+    """Factorized iteration matrix of `system` at the state (dense when lay is None, else
+    structured without forming the dense matrix)."""
+    if lay is None:
+        s = system(model, q, qd, qdd, lam, t, cK, cC, cM, True)[1]
+        return DenseFactor(*jsl.lu_factor(s))
+    return structured.factor(structured.structured_matrix(model, lay, q, qd, qdd, lam, t,
+                                                          cK, cC, cM))
+
+
+def solve_matrix(lay, fac, b):
+    """x with A x = b for a factor from `factor_matrix` (b, x in the order [q̈_free, λ])."""
+    if lay is None:
+        return jsl.lu_solve((fac.lu, fac.piv), b)
+    return structured.solve(lay, fac, b)
 
 
 def prescribed_motion(model: Model, t):
@@ -140,16 +205,17 @@ def _step(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Matrix):
 
     x0 = jnp.concatenate([qddf, st.lam])
     reuse = (mat.h == h) if integ.modified else jnp.asarray(False)
+    lay = solver_layout(model, integ)
 
     def factor(x):
-        s = evaluate(x, True)[1]
-        return Matrix(*jsl.lu_factor(s), h)
+        q1, qd1, qdd1 = full(x)
+        return Matrix(factor_matrix(model, lay, q1, qd1, qdd1, x[nf:], t1, cK, cC, 1.0), h)
 
     def body(c):
         x, m, it, _, dnorm_prev, refresh, _ = c
         res = evaluate(x, False)[0]
         m = jax.lax.cond(refresh, factor, lambda _: m, x)
-        dx = -jsl.lu_solve((m.lu, m.piv), res)
+        dx = -solve_matrix(lay, m.fac, res)
         x = x + dx
         q_new = q_pred + cK * x[:nf]
         err = jnp.max(jnp.abs(cK * dx[:nf]) / (integ.atol + integ.rtol * jnp.abs(q_new)),
@@ -186,7 +252,7 @@ def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Ma
         n = 2 ** k
         hs = h / n
         # a fresh iteration matrix for sub-steps (a different h invalidates it anyway)
-        m = jax.lax.cond(k == 0, lambda: m, lambda: Matrix(m.lu, m.piv, jnp.zeros_like(m.h)))
+        m = jax.lax.cond(k == 0, lambda: m, lambda: m._replace(h=jnp.zeros_like(m.h)))
 
         def sub(i, cc):
             s, mm, cd, it_sum, r = cc
@@ -204,18 +270,26 @@ def step_with_retry(model: Model, integ: GeneralizedAlpha, st: State, h, mat: Ma
     init = (jnp.asarray(0), st, mat, jnp.asarray(NOT_CONVERGED), jnp.asarray(0),
             jnp.asarray(0.0))
     k, s, m, cd, its, r = jax.lax.while_loop(lcond, level, init)
-    m = Matrix(m.lu, m.piv, jnp.where(k == 1, m.h, 0.0))
+    m = m._replace(h=jnp.where(k == 1, m.h, 0.0))
     return s, m, cd, its, r
 
 
-def initial_state(model: Model, t0, q0, qd0):
-    """Consistent initial accelerations q̈0 and multipliers λ0 for given (q0, q̇0)."""
+def initial_state(model: Model, t0, q0, qd0, integ: GeneralizedAlpha | None = None):
+    """Consistent initial accelerations q̈0 and multipliers λ0 for given (q0, q̇0) (full
+    vectors); the linear system is solved with the solver `integ` selects. Returns a `State`."""
     from ..kane.constraints import constraint_acceleration
 
     free = np.asarray(model.top.free, dtype=np.int32)
     nf, nc = free.size, model.top.n_constraints
     q0, qd0, qdd0 = with_prescribed(model, t0, q0, qd0, jnp.zeros_like(q0))
     r0 = residual(model, q0, qd0, qdd0, t0)
+    lay = solver_layout(model, integ)
+    if lay is not None:
+        c0 = constraint_acceleration(model, q0, qd0, qdd0) if nc else jnp.zeros(0)
+        fac = factor_matrix(model, lay, q0, qd0, qdd0, jnp.zeros(nc), t0, 0.0, 0.0, 1.0)
+        x = solve_matrix(lay, fac, -jnp.concatenate([r0[free], c0]))
+        qdd0 = qdd0.at[free].set(x[:nf])
+        return State(jnp.asarray(t0, dtype=float), q0, qd0, qdd0, x[:nf], x[nf:])
     m = tangent(model, q0, qd0, qdd0, t0, 0.0, 0.0, 1.0)[free]
     if nc:
         gam = constraint_jacobian(model, q0)[:, free]
