@@ -7,9 +7,12 @@ super-diagonal blocks U_k (row k, column k+1; U_{N−1} = 0), all b × b. The fa
 
 pivots only inside the blocks (each D'_k is inverted by LU with partial pivoting). This is
 stable when the leading block minors stay well conditioned, as for the matrices it is used on:
-M + γ'h C + β'h² K restricted to the elastic coordinates of a link, whose symmetric part is
-positive definite (M and the elastic stiffness are; the gyroscopic part of C is skew), so no
-D'_k becomes singular and the growth factor is bounded. Cost O(N b³) to factor, O(N b² r) to
+M + γ'h C + β'h² K restricted to the elastic coordinates of the links. M is positive definite,
+the elastic stiffness is positive semi-definite and the gyroscopic part of C is skew, so the
+symmetric part stays positive definite unless β'h² times a softening (compressive geometric or
+centrifugal) stiffness outweighs the mass — far beyond the step sizes the integrator converges
+with; the initial-state matrix is M itself. Then no D'_k is singular and the growth factor is
+bounded. (Static analyses, with K alone, use the dense solver.) Cost O(N b³) to factor, O(N b² r) to
 solve for r right-hand sides.
 """
 from __future__ import annotations
