@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ModelError, Problem, SimulationError
 from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, GeneralizedAlpha,
-                                             Matrix)
+                                             empty_matrix)
 from ..model.model import Model
 from ..parameters import check_parameters, with_parameters
 from ..results.solution import Solution
@@ -181,9 +181,10 @@ def _run_batch(model: Model, integ: GeneralizedAlpha, carry: _Carry, h, n_active
 
 
 @eqx.filter_jit
-def _initial_batch(model: Model, t0, q0, qd0):
+def _initial_batch(model: Model, t0, q0, qd0, integ):
     def one(p, a, b):
-        return _initial.__wrapped__(Model(top=model.top, p=p, names=model.names), t0, a, b)
+        return _initial.__wrapped__(Model(top=model.top, p=p, names=model.names), t0, a, b,
+                                    integ)
 
     return jax.vmap(one)(model.p, q0, qd0)
 
@@ -337,9 +338,9 @@ def _run_variants(models, ks, starts, integ, t0, dt, n_steps, save_every, lock_c
     q0 = jnp.stack([starts[k][0] for k in ks])
     qd0 = jnp.stack([starts[k][1] for k in ks])
     b = len(ks)
-    st = _initial_batch(bm, jnp.asarray(t0, dtype=float), q0, qd0)
-    nx = len(base.top.free) + base.top.n_constraints
-    mat = Matrix(jnp.zeros((b, nx, nx)), jnp.zeros((b, nx), dtype=jnp.int32), jnp.zeros(b))
+    st = _initial_batch(bm, jnp.asarray(t0, dtype=float), q0, qd0, integ)
+    mat = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (b,) + a.shape),
+                                 empty_matrix(base, integ))
     carry = _Carry(st, mat, jnp.full(b, OK), jnp.zeros(b), jnp.zeros(b),
                    jnp.zeros(b, dtype=jnp.int32))
     h = jnp.asarray(dt, dtype=float)
