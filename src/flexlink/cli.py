@@ -170,6 +170,53 @@ def run(model_file: Path = typer.Argument(..., help="model file (TOML) with [[an
     raise typer.Exit(run_file(_console(), model_file, output, t_end, quiet=quiet))
 
 
+_SWEEP_HELP = (
+    "Run the transient analysis of a model file for every variant of a parameter sweep, in "
+    "vmapped batches: in-process (default), on N local worker processes (--workers N) or on a "
+    "Dask cluster (--scheduler ADDR). One NetCDF file (variant × time) with the parameter "
+    "values as coordinates along `variant`.\n\n"
+    "Parameter paths start at an item's name: rod.E, rod.diameter, beam.EI, "
+    "hub.drive.final_speed, tip_load.force\\[1], gravity\\[1] (see flexlink.parameters).\n\n"
+    "Example: flexlink sweep examples/spin_up_beam.toml --param beam.EI=1e4:2e4:8 --t-end 2 "
+    "-o sweep.nc\n\n"
+    "Exit code 0: every variant completed; 2: bad input (every problem listed, nothing run); "
+    "3: some variants failed (their result codes are in the file, the others are written "
+    "too).")
+
+
+@app.command(help=_SWEEP_HELP)
+def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an analysis of "
+                                            "type \"transient\""),
+          param: list[str] = typer.Option([], "--param", help="NAME=START:STOP:COUNT: COUNT "
+                                          "values from START to STOP (both included, SI units) "
+                                          "of a parameter path, e.g. beam.EI=1e4:2e4:5 or "
+                                          "crank_joint.drive.speed=100:200:3 (repeatable)"),
+          values: list[str] = typer.Option([], "--values", help="NAME=v1,v2,...: explicit "
+                                           "values, e.g. rod.diameter=5e-3,6e-3 (repeatable)"),
+          grid: str = typer.Option("product", "--grid", help="product: every combination "
+                                   "(the first parameter varies slowest); zip: the i-th "
+                                   "values together (equal counts)"),
+          output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
+                                                "(NetCDF-4, variant × time; default "
+                                                "<model>_sweep.nc), written atomically"),
+          batch_size: int = typer.Option(64, "--batch-size", help="variants per chunk: one "
+                                         "vmapped batch, one Dask task"),
+          t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
+                                                "of the transient analysis (seconds)"),
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="run the chunks on "
+                                                  "the Dask scheduler at tcp://HOST:PORT"),
+          workers: Optional[int] = typer.Option(None, "--workers", help="run the chunks on an "
+                                                "embedded local Dask cluster of N worker "
+                                                "processes (loopback only)"),
+          quiet: bool = typer.Option(False, "--quiet", help="no progress bar")):
+    """`flexlink sweep`: see _SWEEP_HELP; the work is `flexlink.distributed.run_sweep_command`."""
+    from .distributed import run_sweep_command
+
+    raise typer.Exit(run_sweep_command(_console(), model_file, param, values, grid=grid,
+                                       output=output, batch_size=batch_size, t_end=t_end,
+                                       scheduler=scheduler, workers=workers, quiet=quiet))
+
+
 @app.command("modes")
 def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
               n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", help="show the "

@@ -1,0 +1,546 @@
+"""Sweeps of a model file, in-process or spread over Dask workers (what `flexlink sweep` does).
+
+    from flexlink.distributed import sweep_file, parse_param
+    ds = sweep_file("examples/spin_up_beam.toml", {"beam.EI": [1e4, 1.4e4, 2e4]}, t_end=2.0)
+    ds = sweep_file(path, params, workers=2)                      # embedded LocalCluster
+    ds = sweep_file(path, params, scheduler="tcp://10.0.0.5:8786")  # an existing cluster
+
+The variants (every combination of the value lists, or the i-th values together with
+grid='zip') are numbered 0..n−1 and cut into chunks of `batch_size` variants. Each chunk is one
+task: it reads the model (the file's text travels with the task, so remote workers need no
+shared disk), builds its variants with `flexlink.parameters.with_parameters` and runs them with
+`flexlink.sweep` (one vmapped batch), and returns numpy arrays tagged with the variant indices.
+The driver puts every variant at its index — each index must arrive exactly once, else an
+error is raised before anything is written — and builds ONE xarray Dataset (variant × time),
+laid out as `SweepResult.to_dataset()` (parameter values as coordinates along `variant`).
+
+Robustness: when a worker dies mid-sweep, the Dask scheduler re-runs its task on another worker
+(up to `distributed.scheduler.allowed-failures` times, default 3); the result is keyed by the
+chunk's variant indices, so nothing is lost or counted twice. A chunk whose task fails
+permanently (an exception in the task, or `KilledWorker` after repeated worker deaths) does not
+spoil the sweep: its variants get result code TASK_FAILED (6) with NaN states and the message
+of the failure (dataset variable `message`), and every other variant is still returned.
+
+Every chunk is padded to the same batch shape, so each process compiles one program per model
+structure (the persistent compilation cache, FLEXLINK_CACHE_DIR, is shared by the workers).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import time
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .errors import ModelError, Problem
+
+TASK_FAILED = 6
+TASK_FAILED_TEXT = "the task running this variant failed (worker lost or error)"
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+
+
+# --- parsing of the command-line items -----------------------------------------------------
+def parse_param(spec: str) -> tuple[str, np.ndarray]:
+    """Parse a `--param NAME=START:STOP:COUNT` item: COUNT values evenly spaced from START to
+    STOP, both included (COUNT = 1: START alone).
+
+    Args:
+        spec: the text, e.g. "beam.EI=1e4:2e4:5" (values in the parameter's SI unit).
+    Returns:
+        (name, (COUNT,) float array). Raises `ModelError` naming the item and the fix.
+    """
+    fix = "write --param NAME=START:STOP:COUNT, e.g. --param beam.EI=1e4:2e4:5"
+    if "=" not in spec:
+        raise ModelError([Problem(f"--param {spec!r}", "expected NAME=START:STOP:COUNT", fix)])
+    name, rng = (s.strip() for s in spec.split("=", 1))
+    item = f"--param {spec!r}"
+    if not name:
+        raise ModelError([Problem(item, "the parameter NAME is empty", fix)])
+    parts = [p.strip() for p in rng.split(":")]
+    if len(parts) != 3:
+        raise ModelError([Problem(item, f"the range {rng!r} must have three parts "
+                                  "START:STOP:COUNT", fix + " (or --values NAME=v1,v2,...)")])
+    try:
+        a, b = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ModelError([Problem(item, f"START and STOP must be numbers, got {parts[0]!r} and "
+                                  f"{parts[1]!r}", fix)]) from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ModelError([Problem(item, "START and STOP must be finite numbers", fix)])
+    if not re.fullmatch(r"[-+]?\d+", parts[2]):
+        raise ModelError([Problem(item, f"COUNT must be a whole number ≥ 1, got {parts[2]!r}",
+                                  fix)])
+    n = int(parts[2])
+    if n < 1:
+        raise ModelError([Problem(item, f"COUNT must be ≥ 1, got {n}", fix)])
+    if n > 1_000_000:
+        raise ModelError([Problem(item, f"COUNT {n} is more than 1e6 variants",
+                                  "sweep fewer values")])
+    return name, np.linspace(a, b, n) if n > 1 else np.asarray([a])
+
+
+def parse_values(spec: str) -> tuple[str, np.ndarray]:
+    """Parse a `--values NAME=v1,v2,...` item (values in the parameter's SI unit).
+
+    Returns (name, (n,) float array); raises `ModelError` naming the item and the fix."""
+    fix = "write --values NAME=v1,v2,..., e.g. --values rod.diameter=5e-3,6e-3,7e-3"
+    item = f"--values {spec!r}"
+    if "=" not in spec:
+        raise ModelError([Problem(item, "expected NAME=v1,v2,...", fix)])
+    name, txt = (s.strip() for s in spec.split("=", 1))
+    if not name:
+        raise ModelError([Problem(item, "the parameter NAME is empty", fix)])
+    vals = []
+    for v in txt.split(","):
+        v = v.strip()
+        try:
+            x = float(v)
+        except ValueError:
+            raise ModelError([Problem(item, f"{v!r} is not a number", fix)]) from None
+        if not math.isfinite(x):
+            raise ModelError([Problem(item, f"{v!r} is not a finite number", fix)])
+        vals.append(x)
+    return name, np.asarray(vals)
+
+
+def parse_sweep_items(params: Sequence[str] = (), values: Sequence[str] = ()) -> dict:
+    """{name: values} from `--param` and `--values` items (every problem listed in one
+    `ModelError`; a name given twice is a problem too)."""
+    out, problems = {}, []
+    for spec, fn in [(s, parse_param) for s in params] + [(s, parse_values) for s in values]:
+        try:
+            name, v = fn(spec)
+        except ModelError as e:
+            problems.extend(e.problems)
+            continue
+        if name in out:
+            problems.append(Problem(name, "is swept twice", "give each parameter once"))
+        out[name] = v
+    if problems:
+        raise ModelError(problems)
+    if not out:
+        raise ModelError([Problem("sweep", "no parameter to sweep",
+                                  "give at least one --param NAME=START:STOP:COUNT or "
+                                  "--values NAME=v1,v2,...")])
+    return out
+
+
+# --- the sweep plan ---------------------------------------------------------------------------
+def _read(path) -> tuple[str, str]:
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8"), str(p)
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelError([Problem(p.name, f"cannot read the model file: {exc}",
+                                  "give the path of an existing TOML model file")]) from None
+
+
+def _transient(analyses: Mapping[str, Any], name: str | None):
+    if name is not None:
+        if name not in analyses or analyses[name].type != "transient":
+            known = [k for k, a in analyses.items() if a.type == "transient"]
+            raise ModelError([Problem(f"analysis {name!r}", "is not a transient analysis of "
+                                      "the file", f"name one of: {', '.join(known) or 'none'}")])
+        return name, analyses[name]
+    for k, a in analyses.items():
+        if a.type == "transient":
+            return k, a
+    raise ModelError([Problem("model file", "has no [[analysis]] with type = \"transient\"",
+                              "add one with t_end and dt, e.g. [[analysis]] type = "
+                              "\"transient\", t_end = 1.0, dt = 1e-3")])
+
+
+def _settings(a, t_end: float | None) -> dict:
+    te = a.t_end if t_end is None else t_end
+    if not (isinstance(te, (int, float)) and math.isfinite(te) and te > 0):
+        raise ModelError([Problem("--t-end", f"must be a number > 0 [s], got {te}",
+                                  "give a positive end time")])
+    if te < a.dt:
+        raise ModelError([Problem("--t-end", f"t_end = {te} s is shorter than dt = {a.dt} s",
+                                  "give a longer end time")])
+    return {"t_end": float(te), "dt": float(a.dt), "save_every": int(a.save_every),
+            "rho_inf": float(a.rho_inf), "formulation": a.formulation}
+
+
+def _pad_size(n_var: int, batch_size: int) -> int:
+    """The batch shape of every chunk: as `flexlink.sweep` pads its batches, so a chunked sweep
+    runs the same program as one `flexlink.sweep` call."""
+    return batch_size if n_var > batch_size else min(batch_size,
+                                                     1 << max(n_var - 1, 0).bit_length())
+
+
+def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str, Sequence],
+              settings: Mapping[str, Any], pad_to: int) -> dict:
+    """Run one chunk of a sweep (the body of a Dask task; also used in-process).
+
+    Args:
+        text, label: the model file's content and its name.
+        indices: (n,) the variants' global indices; values: {path: (n,) values} of them.
+        settings: t_end, dt [s], save_every, rho_inf, formulation of the transient analysis.
+        pad_to: run this many variants in the batch (copies of the last one fill it).
+    Returns:
+        {"indices", "t", "q", "qd", "qdd", "lam", "code", "failure_time", "newton_iterations",
+        "message", "pid"} with numpy arrays whose first axis follows `indices`.
+    """
+    from .analyses.sweep import sweep
+    from .integrators.generalized_alpha import GeneralizedAlpha
+    from .io.model_file import load_model
+
+    mech, _ = load_model(label, text=text)
+    n = len(indices)
+    extra = max(pad_to - n, 0)
+    vals = {k: list(np.asarray(v, dtype=float)) + [float(np.asarray(v)[-1])] * extra
+            for k, v in values.items()}
+    res = sweep(mech, vals, t_end=settings["t_end"], dt=settings["dt"],
+                save_every=settings["save_every"], formulation=settings["formulation"],
+                integrator=GeneralizedAlpha(rho_inf=settings["rho_inf"]), grid="zip",
+                batch_size=max(pad_to, n))
+    return {"indices": np.asarray(indices, dtype=np.int64), "t": res.t, "q": res.q[:n],
+            "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
+            "failure_time": res.failure_time[:n], "newton_iterations": res.newton_iterations[:n],
+            "message": list(res.message[:n]), "pid": os.getpid()}
+
+
+def _worker_env() -> dict:
+    """Environment for spawned workers: flexlink's src folder on PYTHONPATH (this copy of the
+    package, not another install)."""
+    src = str(Path(__file__).resolve().parents[1])
+    pp = os.environ.get("PYTHONPATH", "")
+    parts = [p for p in pp.split(os.pathsep) if p]
+    if src not in parts:
+        parts.insert(0, src)
+    return {"PYTHONPATH": os.pathsep.join(parts)}
+
+
+def start_local_cluster(workers: int, **kwargs):
+    """A `distributed.LocalCluster` of `workers` processes with one thread each on loopback
+    (127.0.0.1, no dashboard), whose workers import this copy of flexlink. Returns the cluster
+    (close it, or use it as a context manager)."""
+    from distributed import LocalCluster
+
+    env = _worker_env()
+    os.environ.update(env)   # spawned processes inherit it (also the Nanny's own imports)
+    opts = dict(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=None, env=env)
+    opts.update(kwargs)
+    return LocalCluster(**opts)
+
+
+class SweepPlan:
+    """A checked sweep of a model file, ready to run (see `plan_sweep`): the file's text and
+    label, the analysis key and settings, the variants {path: value} and their compiled models,
+    and the chunks of variant indices."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    @property
+    def n_variants(self) -> int:
+        return len(self.variants)
+
+
+def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "product",
+               t_end: float | None = None, analysis: str | None = None,
+               batch_size: int = 64) -> SweepPlan:
+    """Read the model file and check the whole sweep before anything runs: the transient
+    analysis, the settings, every parameter path and every variant's values (each variant's
+    model is built). Arguments as for `sweep_file`. Returns a `SweepPlan`; raises `ModelError`
+    listing every problem with its fix."""
+    from .analyses.sweep import variants
+    from .io.model_file import load_model
+    from .parameters import check_parameters, with_parameters
+
+    if not isinstance(batch_size, int) or isinstance(batch_size, bool) or batch_size < 1:
+        raise ModelError([Problem("--batch-size", f"must be an integer ≥ 1, got {batch_size!r}",
+                                  "give a positive number of variants per chunk")])
+    text, label = _read(path)
+    mech, analyses = load_model(label, text=text)
+    akey, a = _transient(analyses, analysis)
+    settings = _settings(a, t_end)
+    params = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in params.items()}
+    check_parameters(mech, list(params))
+    vs = variants(params, grid)
+    if not vs:
+        raise ModelError([Problem("sweep", "no variants (an empty value list)",
+                                  "give every parameter at least one value")])
+    # every variant's values checked and its model built here, before anything runs
+    models, problems = [], []
+    for k, v in enumerate(vs):
+        try:
+            models.append(with_parameters(mech, v).compile(settings["formulation"]))
+        except ModelError as e:
+            txt = ", ".join(f"{n}={x:g}" for n, x in v.items())
+            problems.extend(Problem(f"variant {k} ({txt}): {p.item}", p.message, p.fix)
+                            for p in e.problems)
+    if problems:
+        raise ModelError(problems)
+    n_var = len(vs)
+    names = list(params)
+    chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]
+    return SweepPlan(text=text, label=label, analysis=akey, settings=settings, grid=grid,
+                     names=names, variants=vs, models=models, batch_size=batch_size,
+                     pad=_pad_size(n_var, batch_size), chunks=chunks,
+                     chunk_values=[{n: [vs[k][n] for k in idx] for n in names}
+                                   for idx in chunks])
+
+
+def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
+               grid: str = "product", t_end: float | None = None, analysis: str | None = None,
+               scheduler: str | None = None, workers: int | None = None, client=None,
+               batch_size: int = 64, outputs: bool = True,
+               progress: Callable[[int, int], None] | None = None,
+               stats: dict | None = None, plan: SweepPlan | None = None):
+    """Run the transient analysis of a model file for every variant of a parameter sweep.
+
+    Args:
+        path: the TOML model file (its first [[analysis]] type = "transient", or `analysis`).
+        params: {parameter path: values} (see `flexlink.parameters`; SI units).
+        grid: 'product' (every combination, the first path varies slowest) or 'zip'.
+        t_end: override the analysis' end time [s].
+        scheduler: address of a Dask scheduler ("tcp://HOST:PORT") to run the chunks on;
+        workers: or the number of worker processes of an embedded LocalCluster on loopback;
+        client: or an existing `distributed.Client`. None of them: in-process, chunk by chunk.
+        batch_size: variants per chunk (one task, one vmapped batch).
+        outputs: add <link>_tip_axial / <link>_tip_transverse [m] per variant.
+        progress: called as progress(finished variants, total) after each chunk.
+        stats: a dict to fill with the run's figures: n_variants, n_chunks, n_steps (per
+            variant), wall_s, variant_steps_per_s, chunk_pids {chunk: pid of the process that
+            returned it}, failed_chunks {chunk: message}.
+        plan: a `SweepPlan` from `plan_sweep` (then path, params, grid, t_end, analysis and
+            batch_size are not used).
+    Returns:
+        An xarray Dataset (variant × time) laid out as `SweepResult.to_dataset()`, plus
+        `message` (variant) with the failure text of failed variants. Raises `ModelError` for
+        bad input (model file, parameter paths, values, settings) before anything runs, and
+        `RuntimeError` if the gathered chunks do not cover every variant exactly once.
+    """
+    from .analyses.sweep import SweepResult
+
+    t_start = time.perf_counter()
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ModelError([Problem("--workers", f"must be an integer ≥ 1, got {workers!r}",
+                                  "give a positive number of worker processes")])
+    if sum(x is not None for x in (scheduler, workers, client)) > 1:
+        raise ModelError([Problem("--scheduler/--workers", "give only one of them",
+                                  "connect to a scheduler OR start local workers")])
+    if plan is None:
+        plan = plan_sweep(path, params or {}, grid=grid, t_end=t_end, analysis=analysis,
+                          batch_size=batch_size)
+    text, label, settings, vs, models = (plan.text, plan.label, plan.settings, plan.variants,
+                                         plan.models)
+    chunks, chunk_vals, pad, names = plan.chunks, plan.chunk_values, plan.pad, plan.names
+    n_var = len(vs)
+    results: list[dict] = []
+    failed: dict[int, str] = {}
+    pids: dict[int, int] = {}
+    done = 0
+    if scheduler is None and workers is None and client is None:
+        for c, idx in enumerate(chunks):
+            r = run_chunk(text, label, idx, chunk_vals[c], settings, pad)
+            results.append(r)
+            pids[c] = r["pid"]
+            done += len(idx)
+            if progress is not None:
+                progress(done, n_var)
+    else:
+        from distributed import Client, as_completed
+
+        cluster = own_client = None
+        try:
+            if client is None:
+                if workers is not None:
+                    cluster = start_local_cluster(workers)
+                    own_client = Client(cluster)
+                else:
+                    try:
+                        own_client = Client(scheduler, timeout="30s")
+                    except (OSError, TimeoutError, ValueError) as exc:
+                        raise ModelError([Problem("--scheduler", f"cannot connect to "
+                                                  f"{scheduler!r}: {exc}",
+                                                  "give the address of a running Dask "
+                                                  "scheduler, e.g. tcp://127.0.0.1:8786")]) \
+                            from None
+                cl = own_client
+            else:
+                cl = client
+            tag = f"{os.getpid()}-{time.monotonic_ns()}"
+            futs = {}
+            for c, idx in enumerate(chunks):
+                f = cl.submit(run_chunk, text, label, idx, chunk_vals[c], settings, pad,
+                              key=f"flexlink-sweep-{tag}-chunk-{c}", pure=False, retries=0)
+                futs[f.key] = c
+            for f in as_completed(list(futs)):
+                c = futs[f.key]
+                try:
+                    r = f.result()
+                except Exception as exc:  # noqa: BLE001 - the chunk's variants get a code
+                    failed[c] = f"{type(exc).__name__}: {exc}"
+                else:
+                    results.append(r)
+                    pids[c] = r["pid"]
+                done += len(chunks[c])
+                if progress is not None:
+                    progress(done, n_var)
+                f.release()
+        finally:
+            if own_client is not None:
+                own_client.close()
+            if cluster is not None:
+                cluster.close()
+
+    # gather by variant index: every index exactly once
+    seen = np.zeros(n_var, dtype=np.int64)
+    for r in results:
+        np.add.at(seen, r["indices"], 1)
+    for c, msg in failed.items():
+        seen[chunks[c]] += 1
+    if np.any(seen != 1):
+        bad = np.nonzero(seen != 1)[0]
+        raise RuntimeError(f"sweep results do not cover every variant exactly once: variants "
+                           f"{bad[:10].tolist()} arrived {seen[bad[:10]].tolist()} times")
+    n_steps = int(round(settings["t_end"] / settings["dt"]))
+    n_steps -= n_steps % settings["save_every"]
+    blocks = n_steps // settings["save_every"]
+    t = (results[0]["t"] if results else
+         settings["dt"] * settings["save_every"] * np.arange(blocks + 1))
+    n_full = max(m.top.n_full for m in models)
+    n_c = max(m.top.n_constraints for m in models)
+    arr = {k: np.full((n_var, t.size, w), np.nan)
+           for k, w in (("q", n_full), ("qd", n_full), ("qdd", n_full), ("lam", n_c))}
+    code = np.full(n_var, TASK_FAILED, dtype=np.int32)
+    fail_t = np.full(n_var, np.nan)
+    its = np.zeros((n_var, blocks), dtype=np.int64)
+    message = [""] * n_var
+    for r in results:
+        ix = r["indices"]
+        for k in arr:
+            arr[k][ix, :, :r[k].shape[2]] = r[k]
+        code[ix] = r["code"]
+        fail_t[ix] = r["failure_time"]
+        its[ix] = r["newton_iterations"]
+        for j, k in enumerate(ix):
+            message[k] = r["message"][j]
+    for c, msg in failed.items():
+        for k in chunks[c]:
+            fail_t[k] = 0.0
+            message[k] = f"{TASK_FAILED_TEXT}: {msg}"
+    from .integrators.generalized_alpha import GeneralizedAlpha
+    res = SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in names}, t=t,
+                      q=arr["q"], qd=arr["qd"], qdd=arr["qdd"], lam=arr["lam"], code=code,
+                      failure_time=fail_t, newton_iterations=its, models=models,
+                      dt=settings["dt"], integrator=GeneralizedAlpha(rho_inf=settings["rho_inf"]),
+                      message=message)
+    outs = {}
+    if outputs:
+        for lt in models[0].top.links:
+            for j, comp in enumerate(("axial", "transverse")):
+                outs[f"{lt.name}_tip_{comp}"] = (
+                    lambda s, n=lt.name, j=j: s.node_displacement(n, "tip")[:, j])
+    ds = res.to_dataset(outputs=outs)   # a failed task's variants: NaN states and outputs
+    attrs = ds["code"].attrs
+    attrs["flag_meanings"] += f"; {TASK_FAILED}: {TASK_FAILED_TEXT}"
+    ds["message"] = ("variant", np.asarray(message, dtype=object),
+                     {"long_name": "failure message (empty: completed)"})
+    wall = time.perf_counter() - t_start
+    ds.attrs.update({"model_file": str(label), "analysis": plan.analysis,
+                     "t_end": settings["t_end"], "grid": plan.grid, "batch_size": plan.batch_size, "n_chunks": len(chunks),
+                     "formulation": settings["formulation"]})
+    if stats is not None:
+        stats.update({"n_variants": n_var, "n_chunks": len(chunks), "n_steps": n_steps,
+                      "wall_s": wall, "variant_steps_per_s": n_var * n_steps / max(wall, 1e-9),
+                      "chunk_pids": pids, "failed_chunks": failed})
+    return ds
+
+
+
+# --- the command line (`flexlink sweep`) ------------------------------------------------------
+def run_sweep_command(console, model_file, params: Sequence[str] = (),
+                      values: Sequence[str] = (), *, grid: str = "product", output=None,
+                      batch_size: int = 64, t_end: float | None = None,
+                      scheduler: str | None = None, workers: int | None = None,
+                      quiet: bool = False) -> int:
+    """What `flexlink sweep` does: parse the items, run `sweep_file` with a rich progress bar
+    counting finished variants, write the Dataset atomically (`write_results`) and print a
+    summary (variants, completed / failed with their codes, wall time, variant-steps/s).
+
+    Returns the exit code: 0 every variant completed; 2 bad input (every problem listed with
+    its fix, nothing run); 3 some variants failed (the results are still written)."""
+    from .analyses.sweep import CODE_TEXT
+    from .io.netcdf import write_results
+    from .io.runner import EXIT_FAILED, EXIT_INPUT, EXIT_OK, print_problems
+
+    path = Path(model_file)
+    out = Path(output) if output is not None else Path(f"{path.stem}_sweep.nc")
+    try:
+        sweep_params = parse_sweep_items(params, values)
+        if grid not in ("product", "zip"):
+            raise ModelError([Problem("--grid", f"must be 'product' or 'zip', got {grid!r}",
+                                      "choose one of those")])
+    except ModelError as exc:
+        print_problems(console, path, exc.problems)
+        return EXIT_INPUT
+    try:
+        plan = plan_sweep(path, sweep_params, grid=grid, t_end=t_end, batch_size=batch_size)
+        if workers is not None and workers < 1:
+            raise ModelError([Problem("--workers", f"must be ≥ 1, got {workers}",
+                                      "give a positive number of worker processes")])
+        if workers is not None and scheduler is not None:
+            raise ModelError([Problem("--scheduler/--workers", "give only one of them",
+                                      "connect to a scheduler OR start local workers")])
+    except ModelError as exc:
+        print_problems(console, path, exc.problems)
+        return EXIT_INPUT
+    n_var = plan.n_variants
+    where = (f"scheduler {scheduler}" if scheduler else
+             f"{workers} local worker processes" if workers else "in-process")
+    console.print(f"[bold]sweep[/bold] of {path}: {n_var} variants of "
+                  f"{', '.join(sweep_params)} ({grid}), chunks of {batch_size}, {where}")
+    stats: dict = {}
+    prog = None
+    try:
+        if quiet:
+            ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
+                            stats=stats)
+        else:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn)
+
+            t0 = time.perf_counter()
+            prog = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                            MofNCompleteColumn(), TextColumn("variants {task.fields[rate]}"),
+                            TimeElapsedColumn(), console=console, transient=False)
+            with prog:
+                task = prog.add_task("compiling + simulating", total=n_var, rate="")
+
+                def cb(done, total):
+                    el = time.perf_counter() - t0
+                    prog.update(task, completed=done, total=total, description="simulating",
+                                rate=f"{done / max(el, 1e-9):.3g}/s")
+
+                ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
+                                progress=cb, stats=stats)
+    except ModelError as exc:
+        print_problems(console, path, exc.problems)
+        return EXIT_INPUT
+    except RuntimeError as exc:
+        console.print(f"error: {exc}", style="bold red", markup=False)
+        return EXIT_FAILED
+    p = write_results(ds, out)
+    code = ds["code"].values
+    n_ok = int(np.sum(code == 0))
+    console.print(f"  variants: {code.size}   completed: {n_ok}   failed: {code.size - n_ok}",
+                  markup=False)
+    texts = {**CODE_TEXT, TASK_FAILED: TASK_FAILED_TEXT}
+    for c in sorted(set(code.tolist()) - {0}):
+        ks = np.nonzero(code == c)[0]
+        shown = ", ".join(str(k) for k in ks[:20]) + (", ..." if ks.size > 20 else "")
+        console.print(f"    code {c} ({texts.get(c, '?')}): variants {shown}", markup=False)
+    console.print(f"  steps per variant: {stats['n_steps']}   chunks: {stats['n_chunks']}   "
+                  f"wall time: {stats['wall_s']:.2f} s   "
+                  f"({stats['variant_steps_per_s']:,.0f} variant-steps/s incl. compile)",
+                  markup=False)
+    console.print(f"  results: {p}", markup=False)
+    return EXIT_OK if n_ok == code.size else EXIT_FAILED
