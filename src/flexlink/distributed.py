@@ -219,12 +219,15 @@ def start_local_cluster(workers: int, **kwargs):
     """A `distributed.LocalCluster` of `workers` processes with one thread each on loopback
     (127.0.0.1, no dashboard), whose workers import this copy of flexlink. Returns the cluster
     (close it, or use it as a context manager)."""
+    import logging
+
     from distributed import LocalCluster
 
     env = _worker_env()
     os.environ.update(env)   # spawned processes inherit it (also the Nanny's own imports)
     opts = dict(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, env=env)
+                dashboard_address=None, env=env,
+                silence_logs=logging.ERROR)
     opts.update(kwargs)
     return LocalCluster(**opts)
 
@@ -367,12 +370,14 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
             else:
                 cl = client
             tag = f"{os.getpid()}-{time.monotonic_ns()}"
-            futs = {}
+            futs, flist = {}, []
             for c, idx in enumerate(chunks):
                 f = cl.submit(run_chunk, text, label, idx, chunk_vals[c], settings, pad,
                               key=f"flexlink-sweep-{tag}-chunk-{c}", pure=False, retries=0)
                 futs[f.key] = c
-            for f in as_completed(list(futs)):
+                flist.append(f)
+            del f
+            for f in as_completed(flist):
                 c = futs[f.key]
                 try:
                     r = f.result()
@@ -385,6 +390,7 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                 if progress is not None:
                     progress(done, n_var)
                 f.release()
+            flist.clear()
         finally:
             if own_client is not None:
                 own_client.close()
