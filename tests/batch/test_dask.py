@@ -111,6 +111,36 @@ def test_missing_file_exit_2(tmp_path):
     assert r.exit_code == 2 and "cannot read the model file" in r.output
 
 
+def test_failed_task_gets_a_code_others_written(monkeypatch, reference):
+    """A chunk whose task fails permanently: its variants get code 6 (TASK_FAILED), NaN states
+    and the failure text; the other chunks are still returned (threads cluster, cheap)."""
+    from distributed import Client, LocalCluster
+
+    import flexlink.distributed as fd
+
+    real = fd.run_chunk
+
+    def flaky(text, label, indices, *a):
+        if 2 in indices:
+            raise RuntimeError("simulated failure of this task")
+        return real(text, label, indices, *a)
+
+    monkeypatch.setattr(fd, "run_chunk", flaky)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as lc, Client(lc) as client:
+        st = {}
+        ds = sweep_file(SPIN, {"beam.EI": EI}, t_end=T_END, batch_size=2, client=client,
+                        stats=st)
+    assert list(ds["code"].values) == [0, 0, fd.TASK_FAILED, fd.TASK_FAILED]
+    assert list(st["failed_chunks"]) == [1]
+    assert "simulated failure" in str(ds["message"].values[2])
+    assert np.all(np.isnan(ds["q"].values[2:])) and np.all(np.isnan(ds["beam_tip_transverse"][2:]))
+    ref = reference(EI, T_END)
+    np.testing.assert_allclose(ds["q"].values[:2], ref.q[:2], rtol=0,
+                               atol=1e-12 * np.max(np.abs(ref.q)))
+    assert "6: the task running this variant failed" in ds["code"].attrs["flag_meanings"]
+
+
 # --- a real cluster on loopback ------------------------------------------------------------
 @pytest.fixture(scope="module")
 def cluster():
