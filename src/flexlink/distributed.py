@@ -242,6 +242,7 @@ class SweepPlan:
 
     @property
     def n_variants(self) -> int:
+        """The number of variants of the sweep."""
         return len(self.variants)
 
 
@@ -359,7 +360,7 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                     own_client = Client(cluster)
                 else:
                     try:
-                        own_client = Client(scheduler, timeout="30s")
+                        own_client = Client(scheduler, timeout="10s")
                     except (OSError, TimeoutError, ValueError) as exc:
                         raise ModelError([Problem("--scheduler", f"cannot connect to "
                                                   f"{scheduler!r}: {exc}",
