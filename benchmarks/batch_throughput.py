@@ -31,6 +31,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 SRC = ROOT / "src"
 EXUDYN = {"spin_up_beam": 31_000.0, "slider_crank": 42_000.0, "launch_to_first_step_s": 0.18}
+NOTES = ("Measured on 2 CPU cores shared with other sessions (see load_avg: 4-6 runnable processes), so absolute figures are depressed and noisy (about 2x between repeats). warm = steady state in a process that already holds the program; cold adds tracing (Python, paid by every new process and every worker, the persistent cache cannot skip it), lowering to MLIR and XLA compile (replaced by a cache load with a warm FLEXLINK_CACHE_DIR). Launch to first step is import (jax, scipy, xarray: 4-7 s under load) plus tracing of the single-run program.")
 CASES = {
     "spin_up_beam": {"file": ROOT / "examples" / "spin_up_beam.toml", "param": "beam.EI",
                      "range": (1e4, 2e4), "n": 64, "t_end": 2.0, "batch": [16, 32, 64]},
@@ -147,7 +148,7 @@ def main():
 
     records = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                            "load_avg_start": os.getloadavg()},
-               "exudyn_reference": EXUDYN, "cases": {}}
+               "exudyn_reference": EXUDYN, "notes": NOTES, "cases": {}}
     for case, c in CASES.items():
         runs = []
         for b in (c["batch"][-1:] if a.quick else c["batch"]):

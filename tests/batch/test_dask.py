@@ -163,10 +163,10 @@ def test_worker_killed_mid_sweep(cluster, reference):
     from distributed import Client
 
     values = np.linspace(1e4, 2e4, 8)
-    t_end = 3.0
+    t_end = 4.0
     client = Client(cluster.scheduler_address)
     try:
-        # warm both workers (import, trace, compile) so the chunks below are short and real
+        # both workers up (warm if the cluster test ran first: then the chunks are short)
         client.wait_for_workers(2, timeout=120)
         pids = client.run(os.getpid)                            # {worker address: pid}
         st, box = {}, {}
@@ -191,7 +191,7 @@ def test_worker_killed_mid_sweep(cluster, reference):
             else:
                 time.sleep(0.02)
         assert victim is not None, "no chunk was seen running on a worker"
-        time.sleep(0.2)                                           # mid-chunk
+        time.sleep(0.05)                                          # mid-chunk
         os.kill(pids[victim], signal.SIGKILL)
         th.join(600)
         assert not th.is_alive()
