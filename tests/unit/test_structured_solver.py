@@ -115,7 +115,8 @@ def _two_link_arm(elements=6):
 TIGHT = dict(atol=1e-14, rtol=1e-12)
 
 
-@pytest.mark.parametrize("case", ["spin_up", "slider_crank", "two_link_arm"])
+@pytest.mark.parametrize("case", ["spin_up", pytest.param("slider_crank", marks=pytest.mark.slow),
+                                  pytest.param("two_link_arm", marks=pytest.mark.slow)])
 def test_banded_and_dense_simulations_agree(case):
     model, t_end, dt = {
         "spin_up": (spin_up_beam(elements=20, spin_up_time_Ts=1.0).compile(), 0.2, 1e-3),
@@ -133,6 +134,7 @@ def test_banded_and_dense_simulations_agree(case):
     assert np.max(np.abs(qd)) > 0   # the run moved
 
 
+@pytest.mark.slow
 def test_banded_trajectory_is_differentiable_in_forward_mode():
     import equinox as eqx
 
