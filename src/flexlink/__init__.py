@@ -25,7 +25,42 @@ def _enable_compilation_cache():
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
         jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     except (OSError, AttributeError):  # read-only home or an old jax: run without the cache
-        pass
+        return
+    _atomic_cache_writes()
+
+
+def _atomic_cache_writes():
+    """Make the XLA cache's file writes atomic (temp file + rename). jax writes an entry with
+    one `write_bytes`; a process killed meanwhile (or a second process reading at that moment)
+    leaves or sees a truncated entry, and loading a truncated executable aborts the process."""
+    import os
+
+    try:
+        from jax._src import lru_cache
+    except ImportError:
+        return
+    original = getattr(lru_cache.LRUCache, "put", None)
+    if original is None or getattr(original, "_flexlink_atomic", False):
+        return
+
+    def put(self, key, value):
+        if getattr(self, "eviction_enabled", False) or not key:
+            return original(self, key, value)
+        path = self.path / f"{key}{getattr(lru_cache, '_CACHE_SUFFIX', '-cache')}"
+        if path.exists():
+            return
+        tmp = self.path / f".{key}.{os.getpid()}.tmp"
+        try:
+            tmp.write_bytes(value)
+            os.replace(tmp, path)
+        except OSError:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+    put._flexlink_atomic = True
+    lru_cache.LRUCache.put = put
 
 
 _enable_compilation_cache()
