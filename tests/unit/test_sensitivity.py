@@ -51,7 +51,7 @@ def test_peak_fibre_stress_of_slider_crank_rod():
         assert g == pytest.approx(central(peak, m, path, sens.parameters[path]), rel=1e-5), path
 
 
-@pytest.mark.parametrize("mode", ["reverse", "forward"])
+@pytest.mark.parametrize("mode", ["reverse", pytest.param("forward", marks=pytest.mark.slow)])
 def test_first_frequency_of_spinning_beam(mode):
     m = spinning_beam(speed=3.0, elements=6)
     sens = fl.sensitivity(m, ["beam.EI", "hub.drive.speed", "beam.length"], lambda w: w[0],
