@@ -81,3 +81,6 @@ def test_slider_crank_example_follows_rigid_kinematics(tmp_path):
     # stated in the file: deviation from the rigid closed form within 2.2e-4 m
     assert np.max(np.abs(ds["guide_position"].values - x)) < 2.2e-4
     assert "constraint drift" in r.output
+    # chord frame: the summary reports the largest transverse displacement along the rod (the
+    # tip's is zero by definition)
+    assert "transverse (chord frame)" in r.output and "rod tip transverse" not in r.output
