@@ -253,9 +253,9 @@ def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "prod
     analysis, the settings, every parameter path and every variant's values (each variant's
     model is built). Arguments as for `sweep_file`. Returns a `SweepPlan`; raises `ModelError`
     listing every problem with its fix."""
-    from .analyses.sweep import variants
+    from .analyses.sweep import build_variants, variants
     from .io.model_file import load_model
-    from .parameters import check_parameters, with_parameters
+    from .parameters import check_parameters
 
     if not isinstance(batch_size, int) or isinstance(batch_size, bool) or batch_size < 1:
         raise ModelError([Problem("--batch-size", f"must be an integer ≥ 1, got {batch_size!r}",
@@ -271,16 +271,7 @@ def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "prod
         raise ModelError([Problem("sweep", "no variants (an empty value list)",
                                   "give every parameter at least one value")])
     # every variant's values checked and its model built here, before anything runs
-    models, problems = [], []
-    for k, v in enumerate(vs):
-        try:
-            models.append(with_parameters(mech, v).compile(settings["formulation"]))
-        except ModelError as e:
-            txt = ", ".join(f"{n}={x:g}" for n, x in v.items())
-            problems.extend(Problem(f"variant {k} ({txt}): {p.item}", p.message, p.fix)
-                            for p in e.problems)
-    if problems:
-        raise ModelError(problems)
+    models = build_variants(mech, vs, settings["formulation"])[1]
     n_var = len(vs)
     names = list(params)
     chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]

@@ -6,7 +6,6 @@ Redundancy and locking are judged on the joint-coordinate block of the constrain
 from __future__ import annotations
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 

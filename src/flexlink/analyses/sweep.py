@@ -14,7 +14,6 @@ result code; one that fails stops alone, its states after the failure are NaN.
 from __future__ import annotations
 
 import itertools
-import math
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
@@ -64,6 +63,24 @@ def variants(parameters: Mapping[str, Sequence[float]], grid: str = "product") -
         return [dict(zip(names, combo)) for combo in zip(*lists)]
     raise ModelError([Problem("sweep", f"grid must be 'product' or 'zip', got {grid!r}",
                               "choose one of those")])
+
+
+def build_variants(mechanism: Mechanism, vs: list[dict], formulation: str = "coupled"):
+    """(mechanisms, models) of the variants `vs` ({path: value} each), every one validated;
+    raises one `ModelError` listing the problems of every bad variant."""
+    mechs, models, problems = [], [], []
+    for k, v in enumerate(vs):
+        try:
+            mv = with_parameters(mechanism, v)
+            models.append(mv.compile(formulation))
+            mechs.append(mv)
+        except ModelError as e:
+            vals = ", ".join(f"{n}={x:g}" for n, x in v.items())
+            problems.extend(Problem(f"variant {k} ({vals}): {p.item}", p.message, p.fix)
+                            for p in e.problems)
+    if problems:
+        raise ModelError(problems)
+    return mechs, models
 
 
 @dataclass
@@ -231,18 +248,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         raise ModelError([Problem("sweep", "no variants (an empty value list)",
                                   "give every parameter at least one value")])
     integ = integrator or GeneralizedAlpha()
-    mechs, models, problems = [], [], []
-    for k, v in enumerate(vs):
-        try:
-            mv = with_parameters(mechanism, v)
-            models.append(mv.compile(formulation))
-            mechs.append(mv)
-        except ModelError as e:
-            vals = ", ".join(f"{n}={x:g}" for n, x in v.items())
-            problems.extend(Problem(f"variant {k} ({vals}): {p.item}", p.message, p.fix)
-                            for p in e.problems)
-    if problems:
-        raise ModelError(problems)
+    mechs, models = build_variants(mechanism, vs, formulation)
 
     n_steps = int(round((t_end - t0) / dt))
     n_steps -= n_steps % save_every

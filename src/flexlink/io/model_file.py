@@ -712,7 +712,7 @@ def mechanism_tables(mech: Mechanism) -> dict[str, list[dict]]:
 def dumps_model(mech: Mechanism, analyses=None) -> str:
     """The TOML text of a mechanism (and analyses: a dict name → settings, or a list)."""
     tables = mechanism_tables(mech)
-    lines = [f"# flexlink model file (SI units)", f"schema_version = {SCHEMA_VERSION}",
+    lines = ["# flexlink model file (SI units)", f"schema_version = {SCHEMA_VERSION}",
              f"name = {_toml_value(mech.name)}",
              f"gravity = {_toml_value([float(g) for g in mech.gravity])}"]
     for section, rows in tables.items():

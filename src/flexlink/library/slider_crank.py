@@ -1,7 +1,6 @@
 """Flexible slider-crank (Jonker & Meijaard parameter set, slider_crank_flexible.toml)."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
