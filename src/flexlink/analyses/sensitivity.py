@@ -211,6 +211,9 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
     return TracedSolution(model, *cat, code)
 
 
+_COMPILED: dict = {}
+
+
 @dataclass
 class SensitivityResult:
     """value: the response; gradient: {parameter path: d value / d parameter};
@@ -264,8 +267,11 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         if model.top.n_constraints:
             from .assembly import assemble
             q_star, qd_star = (jnp.asarray(v) for v in assemble(model, t0, q_star, qd_star))
+        aux = (jnp.asarray(q_star), jnp.asarray(qd_star))
+        key = (t_end, dt, t0, save_every, integrator)
 
-        def objective(x):
+        def objective(x, aux):
+            q_star, qd_star = aux
             m = Model(top=model.top, p=fn(x), names=model.names)
             q0, qd0 = _assembly_correction(m, t0, q_star, qd_star)
             sol = differentiable_trajectory(m, dt, n_steps, integrator=integrator, t0=t0,
@@ -281,8 +287,10 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
             q_star = jnp.asarray(solve_static(model, t).q)
         else:
             q_star = jnp.asarray(q, dtype=float)
+        aux = q_star
+        key = (t, q is None)
 
-        def objective(x):
+        def objective(x, q_star):
             m = Model(top=model.top, p=fn(x), names=model.names)
             q_lin = _equilibrium_correction(m, q_star, t) if q is None else q_star
             return response(_frequencies(m, q_lin, t)), jnp.asarray(OK)
@@ -290,15 +298,28 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         raise ModelError([Problem("sensitivity", f"analysis must be 'transient' or 'modes', "
                                   f"got {analysis!r}", "choose one of those")])
 
-    if mode == "reverse":
-        (val, code), grad = jax.jit(jax.value_and_grad(objective, has_aux=True))(x0)
-    else:
-        def fwd(x):
-            val, code = objective(x)
-            return val, (val, code)
+    # one traced program per (structure and other values of the model, parameters, response,
+    # settings): repeated calls (an optimizer's loop) only run it
+    from ..parameters import with_parameters
 
-        jac, (val, code) = jax.jit(jax.jacfwd(fwd, has_aux=True))(x0)
-        grad = jac
+    placeholder = with_parameters(mechanism, {p_: 0.0 for p_ in params}, check=False)
+    key = (analysis, mode, formulation, tuple(params), response, key,
+           repr(placeholder.gravity), tuple(repr(it) for it in placeholder.items))
+    run = _COMPILED.get(key)
+    if run is None:
+        if mode == "reverse":
+            run = jax.jit(jax.value_and_grad(objective, has_aux=True))
+        else:
+            def fwd(x, a):
+                val, code = objective(x, a)
+                return val, (val, code)
+
+            jac = jax.jit(jax.jacfwd(fwd, has_aux=True))
+            run = lambda x, a: (lambda g, vc: (vc, g))(*jac(x, a))   # noqa: E731
+        while len(_COMPILED) >= 16:
+            _COMPILED.pop(next(iter(_COMPILED)))
+        _COMPILED[key] = run
+    (val, code), grad = run(x0, aux)
     if int(code) != OK:
         raise SimulationError("a time step did not converge in the sensitivity run",
                               remedy="reduce dt, or check the run with flexlink.simulate")
