@@ -255,7 +255,6 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
     blocks = n_steps // save_every
     n_var = len(vs)
     n_full = max(m.top.n_full for m in models)   # variants of other meshes: padded with NaN
-    q_all: list = [None] * n_var
     out = {}
     code = np.zeros(n_var, dtype=np.int32)
     fail_t = np.full(n_var, np.nan)
@@ -328,7 +327,6 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         bad = t_saved > fail_t[k] - 0.5 * dt
         for arr in (q, qd, qdd, lam):
             arr[k, bad] = np.nan
-    del q_all
     return SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in parameters},
                        t=t_saved, q=q, qd=qd, qdd=qdd, lam=lam, code=code, failure_time=fail_t,
                        newton_iterations=its, models=models, dt=dt, integrator=integ,
