@@ -4,7 +4,8 @@
 
 Flexible slider-crank (8 elements), peak |mid-span deflection| over the run, gradient with
 respect to the rod diameter, Young's modulus and the crank speed. Both timings are medians of 3
-after a warm-up call (compile excluded, reported separately). Writes
+after a warm-up call (compile excluded, reported separately); the reverse gradient with both
+derivative solvers ('iterative', the default, and 'direct'). Writes
 benchmarks/results/gradient_cost.json.
 """
 from __future__ import annotations
@@ -38,15 +39,24 @@ def timed(fn, n=3):
 def case(name, mech, params, response, t_end, dt):
     model = mech.compile()
     fwd_first, fwd = timed(lambda: fl.simulate(model, t_end, dt))
-    rev_first, rev = timed(lambda: fl.sensitivity(mech, params, response, t_end=t_end, dt=dt,
-                                                  mode="reverse"))
-    jvp_first, jvp = timed(lambda: fl.sensitivity(mech, params, response, t_end=t_end, dt=dt,
-                                                  mode="forward"), n=1)
+    def grad(mode, solver):
+        return lambda: fl.sensitivity(mech, params, response, t_end=t_end, dt=dt, mode=mode,
+                                      derivative_solver=solver)
+
+    rev_first, rev = timed(grad("reverse", "iterative"))
+    dir_first, direct = timed(grad("reverse", "direct"))
+    jvp_first, jvp = timed(grad("forward", "iterative"), n=1)
+    a, b = grad("reverse", "iterative")(), grad("reverse", "direct")()
+    agree = max(abs(a.gradient[p] - b.gradient[p]) / abs(b.gradient[p]) for p in params)
     n_steps = int(round(t_end / dt))
     return {"case": name, "steps": n_steps, "parameters": params,
             "forward_run_s": fwd, "reverse_gradient_s": rev, "forward_mode_gradient_s": jvp,
+            "reverse_gradient_direct_s": direct,
             "ratio_reverse_to_run": rev / fwd, "ratio_forward_mode_to_run": jvp / fwd,
-            "first_call_s": {"run": fwd_first, "reverse": rev_first, "forward_mode": jvp_first},
+            "ratio_reverse_direct_to_run": direct / fwd,
+            "iterative_vs_direct_max_relative_difference": agree,
+            "first_call_s": {"run": fwd_first, "reverse": rev_first,
+                             "reverse_direct": dir_first, "forward_mode": jvp_first},
             "target_ratio": 3.0}
 
 
@@ -69,8 +79,10 @@ def main():
     OUT.write_text(json.dumps(rows, indent=2))
     for r in rows:
         print(f"{r['case']}: run {r['forward_run_s']:.3f} s, reverse gradient "
-              f"{r['reverse_gradient_s']:.3f} s (ratio {r['ratio_reverse_to_run']:.2f}), "
-              f"forward-mode gradient ratio {r['ratio_forward_mode_to_run']:.2f}")
+              f"{r['reverse_gradient_s']:.3f} s (ratio {r['ratio_reverse_to_run']:.2f}; direct "
+              f"{r['ratio_reverse_direct_to_run']:.2f}), forward-mode gradient ratio "
+              f"{r['ratio_forward_mode_to_run']:.2f}, iterative vs direct "
+              f"{r['iterative_vs_direct_max_relative_difference']:.1e}")
 
 
 if __name__ == "__main__":

@@ -77,6 +77,7 @@ def test_open_chain_equals_one_by_one(tight):
                                    atol=1e-9 * np.max(np.abs(sol.qdd)))
 
 
+@pytest.mark.slow
 def test_structures_grouped(crank):
     name = "cantilever"
     before = sweep_mod.TRACES[name]

@@ -3,6 +3,7 @@ closed-form Freudenstein output, as stated in the file."""
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from flexlink.cli import app
@@ -12,6 +13,7 @@ from flexlink.library.four_bar import freudenstein_output
 EXAMPLE = Path(__file__).parents[2] / "examples" / "four_bar.toml"
 
 
+@pytest.mark.slow
 def test_four_bar_example_follows_freudenstein(tmp_path):
     out = tmp_path / "fb.nc"
     r = CliRunner().invoke(app, ["run", str(EXAMPLE), "--t-end", "0.02", "--quiet",

@@ -9,6 +9,7 @@ from flexlink.analyses.simulate import trajectory
 from flexlink.library import spin_up_beam
 
 
+@pytest.mark.slow
 def test_jvp_of_tip_deflection_wrt_EI_matches_central_difference():
     n_el = 4
     model = spin_up_beam(elements=n_el).compile()

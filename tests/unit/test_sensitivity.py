@@ -75,3 +75,19 @@ def test_bad_requests():
         fl.sensitivity(m, ["beam.EI"], lambda s: s.q[-1, 0])
     with pytest.raises(fl.ModelError, match="mode"):
         fl.sensitivity(m, ["beam.EI"], lambda s: s.q[-1, 0], t_end=0.1, dt=0.01, mode="sideways")
+    with pytest.raises(fl.ModelError, match="derivative_solver"):
+        fl.sensitivity(m, ["beam.EI"], lambda s: s.q[-1, 0], t_end=0.1, dt=0.01,
+                       derivative_solver="guess")
+
+
+def test_iterative_and_direct_derivative_solvers_agree():
+    """GMRES preconditioned with the modified-Newton matrix (default) against the exact matrix
+    factored at every step: the same discrete derivatives to ~1e-9."""
+    m = spin_up_beam(elements=2)
+    paths = ["beam.EI", "beam.mass_per_length", "hub.drive.final_speed"]
+    resp = lambda s: s.node_displacement("beam", "tip")[-1, 1]   # noqa: E731
+    a = fl.sensitivity(m, paths, resp, t_end=2.0, dt=1e-2)
+    b = fl.sensitivity(m, paths, resp, t_end=2.0, dt=1e-2, derivative_solver="direct")
+    assert a.value == pytest.approx(b.value, rel=1e-8)
+    for p in paths:
+        assert a.gradient[p] == pytest.approx(b.gradient[p], rel=1e-7), p

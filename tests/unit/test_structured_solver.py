@@ -35,7 +35,13 @@ def _state(model, seed=0):
             jnp.asarray(rng.standard_normal(nc)))
 
 
-@pytest.mark.parametrize("name", sorted(MODELS))
+# a representative set in the default run (tangent- and chord-frame links, a closed loop with
+# three elastic links); the other models in the slow run
+DEFAULT_RUN = {"spin_up_tangent", "spinning_chord", "slider_crank_chord", "four_bar_all_elastic"}
+
+
+@pytest.mark.parametrize("name", [n if n in DEFAULT_RUN else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in sorted(MODELS)])
 def test_structured_matrix_equals_dense_and_solves_alike(name):
     model = MODELS[name]()
     lay = structured.layout(model)

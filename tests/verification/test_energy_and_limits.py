@@ -34,6 +34,7 @@ def test_numerical_damping_removes_energy_when_rho_inf_below_one():
     assert total[-1] < total[0]
 
 
+@pytest.mark.slow
 def test_elastic_double_pendulum_converges_to_rigid_with_stiffness():
     rigid = fl.simulate(double_pendulum(elastic=True, elements=2).compile(formulation="rigid"),
                         0.6, 1e-3)

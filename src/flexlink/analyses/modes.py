@@ -17,6 +17,7 @@ from ..kane.constraints import constraint_jacobian
 from ..kane.residual import tangent
 from ..model.model import Model
 from .static import solve_static
+from ..runtime import release_programs_if_needed
 
 
 @dataclass
@@ -63,6 +64,7 @@ def modes(model: Model, t: float = 0.0, *, q=None, gyroscopic: bool = True,
     Returns:
         `ModalResult`.
     """
+    release_programs_if_needed()
     if q is None:
         st = solve_static(model, t)
         q, qd = st.q, st.qd

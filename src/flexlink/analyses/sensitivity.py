@@ -7,17 +7,21 @@
     sens.value, sens.gradient["rod.diameter"]
 
 How: every time step solves F(x; x_n, p) = 0 by Newton (the generalized-α step of `simulate`,
-run on values without derivatives; modified Newton with the matrix of the previous step, then
-one iteration with the exact matrix at the solution, which also serves the next step). Derivatives then follow from the implicit
-function theorem at the converged x*: the step returns x = x* − S⁻¹ F(x*; x_n, p) with S the
-exact iteration matrix ∂F/∂x at x* held constant. Its value is x* (one more Newton correction),
-its derivative is dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n): the discrete adjoint, exact for the
-discrete solution to the Newton tolerance. Reverse mode recomputes each step's linearization in
-the backward pass (`jax.checkpoint`), keeping only x* and the factorization of S per step.
+run on values without derivatives: modified Newton, the matrix kept across iterations and steps
+while it contracts). Derivatives then follow from the implicit function theorem at the
+converged x*: the step returns x = x* − S⁻¹ F(x*; x_n, p) with S the exact iteration matrix
+∂F/∂x at x* held constant. Its value is x* (one more Newton correction), its derivative is
+dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n): the discrete adjoint, exact for the discrete solution to
+the Newton tolerance. S⁻¹ is applied matrix-free (products with S by linearization of F) by
+GMRES preconditioned with the factorization of the current Newton matrix
+(derivative_solver='iterative'), or by factoring the exact S at every step ('direct'). Reverse
+mode recomputes each step's linearization in the backward pass (`jax.checkpoint`), keeping only
+x* and the Newton matrix's factorization per step.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 from typing import Callable, Sequence
 
 import equinox as eqx
@@ -37,6 +41,7 @@ from ..model.names import parse_node
 from ..parameters import parameter_function
 from ..spec import Mechanism
 from .simulate import _check_settings
+from ..runtime import release_programs_if_needed, register_program_cache
 
 
 class TracedSolution(eqx.Module):
@@ -134,12 +139,76 @@ def _assembly_correction(model: Model, t0, q_star, qd_star):
     return q, qd
 
 
+DERIVATIVE_SOLVERS = ("iterative", "direct")
+
+
+def _krylov_solve(eq_values, x_star, lu, b, *, tol: float = 1e-10, check: float = 1e-6):
+    """y = S⁻¹ b, S = ∂F/∂x at x* exactly (matrix-free, by `jax.linearize` of the step's
+    residual on values without derivatives), as a `lax.custom_linear_solve` (linear in b,
+    transposable for reverse mode). Solved by GMRES preconditioned with the factorization `lu`
+    of the latest Newton iteration matrix (an older S, so a few Krylov iterations suffice); the
+    transposed system likewise with luᵀ. A solve whose preconditioned residual (≈ the error
+    in y) stays above `check`·|y| returns NaN (the run then reports a non-finite gradient),
+    never a wrong derivative."""
+    from jax.scipy.sparse.linalg import gmres
+
+    _, matvec = jax.linearize(lambda x: eq_values.evaluate(x, False)[0], x_star)
+    n = x_star.size
+
+    def krylov(trans):
+        def solve(mv, rhs):
+            pre = lambda r: jsl.lu_solve(lu, r, trans=trans)          # noqa: E731
+            y, _ = gmres(mv, rhs, x0=pre(rhs), M=pre, tol=tol, atol=0.0,
+                         restart=min(n, 30), maxiter=max(2, -(-n // 30) + 1),
+                         solve_method="incremental")
+            err = jnp.linalg.norm(pre(rhs - mv(y)))
+            return jnp.where(err <= check * jnp.linalg.norm(y) + 1e-300, y, jnp.nan)
+        return solve
+
+    return jax.lax.custom_linear_solve(matvec, b, krylov(0), krylov(1))
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _implicit_solution(integ, model, st, h, x_star, lu):
+    """The converged step unknowns x* (values), with the derivative of the implicit function
+    F(x; x_n, p) = 0 at x*: dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n) (module doc)."""
+    return x_star
+
+
+@_implicit_solution.defjvp
+def _implicit_solution_jvp(integ, primals, tangents):
+    model, st, h, x_star, lu = primals
+    d_model, d_st, d_h, _, _ = tangents
+    sg = jax.lax.stop_gradient
+    x_star, lu = sg(x_star), sg(lu)
+
+    def residual_at_x_star(m, s, hh):
+        return step_equations(m, integ, s, hh).evaluate(x_star, False)[0]
+
+    _, db = jax.jvp(residual_at_x_star, (model, st, h), (d_model, d_st, d_h))
+    eq_values = step_equations(sg(model), integ, sg(st), sg(h))
+    return x_star, -_krylov_solve(eq_values, x_star, lu, db)
+
+
 def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
                               integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
-                              q0=None, qd0=None, save_every: int = 1) -> TracedSolution:
+                              q0=None, qd0=None, save_every: int = 1,
+                              derivative_solver: str = "iterative") -> TracedSolution:
     """A transient run as a pure jax function, differentiable in forward and reverse mode
     through every parameter inside `model.p` (module doc). q0, qd0: full initial state (for
-    closed loops an assembled one, see `sensitivity`); save_every: keep every k-th step."""
+    closed loops an assembled one, see `sensitivity`); save_every: keep every k-th step.
+
+    derivative_solver: how each step's linearized system S dx = −∂F is solved for the
+    derivatives. 'iterative' (default): Newton runs as in `simulate` (modified Newton, the
+    matrix kept while it contracts) and the derivative system is solved matrix-free by GMRES
+    with that matrix as preconditioner. 'direct': every step ends with one Newton iteration
+    with the exact matrix at the solution, whose factorization gives the derivatives (more
+    matrix work per step; the reference for the iterative one)."""
+    if derivative_solver not in DERIVATIVE_SOLVERS:
+        raise ModelError([Problem("sensitivity", f"derivative_solver must be one of "
+                                  f"{DERIVATIVE_SOLVERS}, got {derivative_solver!r}",
+                                  "choose 'iterative' or 'direct'")])
+    exact_last = derivative_solver == "direct"
     integ = integrator or GeneralizedAlpha()
     free = np.asarray(model.top.free, dtype=np.int32)
     nx = free.size + model.top.n_constraints
@@ -152,13 +221,14 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
     def newton(eq, lu):
         """Modified Newton on values without derivatives, starting from the factorization `lu`
         of the previous step (refreshed when the contraction is slow); once converged, one
-        last iteration with the exact matrix at the solution. Returns x*, the factorization of
-        that exact matrix (for the derivative, and the next step) and a result code."""
+        last iteration: with the exact matrix at the solution ('direct'), or with the current
+        matrix ('iterative'). Returns x*, the factorization of the matrix last used (for the
+        derivative, and the next step) and a result code."""
         nf = free.size
 
         def body(c):
             x, lu, it, conv, dprev, stale, _ = c
-            refresh = stale | conv
+            refresh = (stale | conv) if exact_last else stale   # conv: the last iteration
 
             def fresh(x):
                 res, s_mat = eq.evaluate(x, True)
@@ -174,9 +244,11 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
                 err = jnp.maximum(err, jnp.max(jnp.abs(eq.cK * res[nf:])) / integ.atol)
             dnorm = jnp.linalg.norm(dx)
             finite = jnp.all(jnp.isfinite(x))
-            done = conv | ~finite          # this was the exact iteration at the solution
-            return (x, lu, it + 1, (err <= 1.0) & finite, dnorm,
-                    dnorm > integ.contraction * dprev, done)
+            conv_now = (err <= 1.0) & finite
+            # one iteration after convergence: 'direct' with the exact matrix at the solution,
+            # 'iterative' with the current one (a cheap polish of the values)
+            done = conv | ~finite
+            return (x, lu, it + 1, conv_now, dnorm, dnorm > integ.contraction * dprev, done)
 
         init = (eq.x0, lu, 0, jnp.asarray(False), jnp.asarray(jnp.inf), ~jnp.any(lu[0] != 0),
                 jnp.asarray(False))
@@ -192,7 +264,10 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
         x_star = checkpoint_name(x_star, "x_star")
         lu = checkpoint_name(lu, "lu")
         eq = step_equations(model, integ, st, h)                # with derivatives
-        x = x_star - jsl.lu_solve(lu, eq.evaluate(x_star, False)[0])
+        if exact_last:
+            x = x_star - jsl.lu_solve(lu, eq.evaluate(x_star, False)[0])
+        else:
+            x = _implicit_solution(integ, model, st, h, x_star, lu)
         return (eq.finish(x), lu, jnp.maximum(code, cd)), None
 
     policy = jax.checkpoint_policies.save_only_these_names("x_star", "lu")
@@ -212,6 +287,7 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
 
 
 _COMPILED: dict = {}
+register_program_cache(_COMPILED.clear)
 
 
 @dataclass
@@ -233,7 +309,8 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
                 response: Callable, *, analysis: str = "transient", t_end: float | None = None,
                 dt: float | None = None, mode: str = "reverse", formulation: str = "coupled",
                 integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
-                save_every: int = 1, q=None, t: float = 0.0) -> SensitivityResult:
+                save_every: int = 1, q=None, t: float = 0.0,
+                derivative_solver: str = "iterative") -> SensitivityResult:
     """The value of a scalar `response` and its exact derivatives with respect to the named
     `parameters` (paths as in `flexlink.parameters`, e.g. 'rod.diameter').
 
@@ -245,9 +322,12 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         only.
     mode: 'reverse' (one backward pass for all parameters) or 'forward' (one pass per
         parameter); both exact to the Newton tolerance.
+    derivative_solver: 'iterative' (default) or 'direct', how each time step's linearized
+        system is solved for the derivatives (`differentiable_trajectory`).
     Returns a `SensitivityResult`. Raises `SimulationError` if a step did not converge, and
     `ModelError` for unknown or non-differentiable parameters.
     """
+    release_programs_if_needed()
     params = list(parameters)
     fn, model = parameter_function(mechanism, params, formulation)
     from .. import parameters as _p
@@ -268,14 +348,19 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
             from .assembly import assemble
             q_star, qd_star = (jnp.asarray(v) for v in assemble(model, t0, q_star, qd_star))
         aux = (jnp.asarray(q_star), jnp.asarray(qd_star))
-        key = (t_end, dt, t0, save_every, integrator)
+        if derivative_solver not in DERIVATIVE_SOLVERS:
+            raise ModelError([Problem("sensitivity", f"derivative_solver must be one of "
+                                      f"{DERIVATIVE_SOLVERS}, got {derivative_solver!r}",
+                                      "choose 'iterative' or 'direct'")])
+        key = (t_end, dt, t0, save_every, integrator, derivative_solver)
 
         def objective(x, aux):
             q_star, qd_star = aux
             m = Model(top=model.top, p=fn(x), names=model.names)
             q0, qd0 = _assembly_correction(m, t0, q_star, qd_star)
             sol = differentiable_trajectory(m, dt, n_steps, integrator=integrator, t0=t0,
-                                            q0=q0, qd0=qd0, save_every=save_every)
+                                            q0=q0, qd0=qd0, save_every=save_every,
+                                            derivative_solver=derivative_solver)
             return response(sol), sol.code
     elif analysis == "modes":
         if model.top.n_constraints:

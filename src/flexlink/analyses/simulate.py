@@ -15,6 +15,7 @@ from ..integrators.generalized_alpha import (NON_FINITE, NOT_CONVERGED, OK, Gene
                                              step_with_retry)
 from ..model.model import Model
 from ..results.solution import Solution
+from ..runtime import release_programs_if_needed
 
 
 CHUNK_BLOCKS = 512
@@ -122,6 +123,7 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     Returns:
         A `Solution` with the saved states (the initial state first).
     """
+    release_programs_if_needed()
     _check_settings(t0, t_end, dt, save_every)
     integ = integrator or GeneralizedAlpha()
     n_steps = int(round((t_end - t0) / dt))

@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..integrators.generalized_alpha import system, with_prescribed
 from ..model.model import Model
+from ..runtime import release_programs_if_needed
 
 
 @dataclass
@@ -81,6 +82,7 @@ def solve_static(model: Model, t: float = 0.0, *, q_guess=None, linear: bool = F
     Raises:
         SimulationError if Newton does not converge (names residual and iterations).
     """
+    release_programs_if_needed()
     q0 = model.p.q0 if q_guess is None else jnp.asarray(q_guess, dtype=float)
     lam0 = jnp.zeros(model.top.n_constraints)
     q, qd, lam, it, conv, rn = _newton(model, q0, lam0, jnp.asarray(t, dtype=float),

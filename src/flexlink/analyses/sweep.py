@@ -31,6 +31,7 @@ from ..parameters import check_parameters, with_parameters
 from ..results.solution import Solution
 from ..spec import Mechanism
 from .simulate import CHUNK_BLOCKS, LOCKED, _Carry, _check_settings, _initial, _run_chunk
+from ..runtime import release_programs_if_needed
 
 ASSEMBLY_FAILED = 4
 INVALID = 5
@@ -238,6 +239,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         A `SweepResult`. Raises `ModelError` (every bad variant listed) if a variant's values
         are invalid, before anything runs.
     """
+    release_programs_if_needed()
     _check_settings(t0, t_end, dt, save_every)
     if not isinstance(batch_size, int) or batch_size < 1:
         raise ModelError([Problem("sweep", f"batch_size must be an integer ≥ 1, got "

@@ -95,12 +95,21 @@ def _base(name, model, sol, elements, dt, compile_s, run_s, formulation):
     return rec
 
 
+def _builder_args(builder, params):
+    """The benchmark file's parameters that `builder` takes (the files also carry derived and
+    descriptive values, e.g. a cross-section area next to the diameter)."""
+    import inspect
+
+    names = inspect.signature(builder).parameters
+    return {k: v for k, v in params.items() if k in names}
+
+
 def _spin_up(case, params, drive, own, elements, dt, formulation, integrator):
     from ..library.spin_up_beam import spin_up_beam
 
     n_el = elements or 8
     dt = dt or 1e-3
-    mech = spin_up_beam(**params, spin_up_time_Ts=drive["spin_up_time_Ts"],
+    mech = spin_up_beam(**_builder_args(spin_up_beam, params), spin_up_time_Ts=drive["spin_up_time_Ts"],
                         final_speed_ws=drive["final_speed_ws"], elements=n_el)
     model = mech.compile(formulation=formulation)
     sol, compile_s, run_s = _timed_simulation(model, drive["t_end"], dt, integrator)
@@ -168,7 +177,7 @@ def _slider_crank(case, params, drive, own, elements, dt, formulation, integrato
 
     n_el = elements or 8
     dt = dt or 1e-5
-    mech = slider_crank(**params, crank_speed=drive["crank_speed"], elements=n_el)
+    mech = slider_crank(**_builder_args(slider_crank, params), crank_speed=drive["crank_speed"], elements=n_el)
     model = mech.compile(formulation=formulation)
     sol, compile_s, run_s = _timed_simulation(model, drive["t_end"], dt, integrator)
     rec = _base(case["name"], model, sol, n_el, dt, compile_s, run_s, formulation)

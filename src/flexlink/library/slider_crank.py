@@ -12,8 +12,7 @@ def slider_crank(*, crank_length: float = 0.15, rod_length: float = 0.30,
                  rod_diameter: float = 0.006, youngs_modulus: float = 2.0e11,
                  density: float = 7870.0, slider_mass: float = 0.033379, gravity: float = 0.0,
                  crank_speed: float = 150.0, elements: int = 8, reference: str = "chord",
-                 rayleigh_alpha: float = 0.0, rayleigh_beta: float = 0.0,
-                 **_ignored) -> Mechanism:
+                 rayleigh_alpha: float = 0.0, rayleigh_beta: float = 0.0) -> Mechanism:
     """Slider-crank with a rigid massless crank driven at `crank_speed` [rad/s] from θ = 0
     (crank along +x), an elastic connecting rod "rod" (solid circular section) pinned at the
     crank pin and at the slider, and a slider point mass "slider" on the x axis.

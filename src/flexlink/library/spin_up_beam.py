@@ -9,7 +9,7 @@ from ..spec import ElasticLink, Mechanism, RevoluteJoint
 def spin_up_beam(*, length: float = 10.0, axial_stiffness_EA: float = 2.8e7,
                  bending_stiffness_EI: float = 1.4e4, mass_per_length: float = 1.2,
                  spin_up_time_Ts: float = 15.0, final_speed_ws: float = 6.0,
-                 elements: int = 8, gravity: float = 0.0, **_ignored) -> Mechanism:
+                 elements: int = 8, gravity: float = 0.0) -> Mechanism:
     """Mechanism of `spin_up_beam.toml` (keyword names as in the file; SI units).
 
     The hub is a revolute joint at the origin, driven by `SpinUp`; the beam ("beam") is clamped
