@@ -52,6 +52,19 @@ SOLVER_DEFAULTS = {
 }
 
 
+def _peak_rss_mb() -> float:
+    """Peak resident memory of this process [MB]: VmHWM (Linux), which belongs to this process
+    image; ru_maxrss would carry the peak of the flexlink process that started this one."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def _log(*args):
     print(*args, file=sys.stderr, flush=True)
 
@@ -444,7 +457,7 @@ def run_case(case: str, elements: int = 8, dt: float | None = None, t_end: float
         "setup_s": build_s + init_s,
         "run_s": run_s,
         "us_per_step": run_s / max(st["steps"], 1) * 1e6,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "peak_rss_mb": _peak_rss_mb(),
         "newton_mean": st["newton_iterations"] / max(st["steps"], 1),
         "jacobian_updates": st["jacobian_updates"],
         "solver": {"integrator": "generalized-alpha (index 3)",

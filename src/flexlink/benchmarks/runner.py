@@ -39,6 +39,16 @@ def _apply_overrides(case: dict, overrides: dict[str, float]) -> tuple[dict, dic
 
 
 def _peak_rss_mb() -> float:
+    """Peak resident memory of this process [MB]: VmHWM of /proc/self/status (Linux; it belongs
+    to the process image, while ru_maxrss keeps the parent's peak across fork + exec, so a peer
+    started from a large process would report its parent's memory), else ru_maxrss."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
