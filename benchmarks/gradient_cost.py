@@ -45,7 +45,7 @@ def case(name, mech, params, response, t_end, dt):
 
     rev_first, rev = timed(grad("reverse", "iterative"))
     dir_first, direct = timed(grad("reverse", "direct"))
-    jvp_first, jvp = timed(grad("forward", "iterative"), n=1)
+    jvp_first, jvp = timed(grad("forward", None), n=1)         # its default: direct
     a, b = grad("reverse", "iterative")(), grad("reverse", "direct")()
     agree = max(abs(a.gradient[p] - b.gradient[p]) / abs(b.gradient[p]) for p in params)
     n_steps = int(round(t_end / dt))

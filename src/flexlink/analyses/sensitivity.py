@@ -310,7 +310,7 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
                 dt: float | None = None, mode: str = "reverse", formulation: str = "coupled",
                 integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
                 save_every: int = 1, q=None, t: float = 0.0,
-                derivative_solver: str = "iterative") -> SensitivityResult:
+                derivative_solver: str | None = None) -> SensitivityResult:
     """The value of a scalar `response` and its exact derivatives with respect to the named
     `parameters` (paths as in `flexlink.parameters`, e.g. 'rod.diameter').
 
@@ -322,8 +322,10 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         only.
     mode: 'reverse' (one backward pass for all parameters) or 'forward' (one pass per
         parameter); both exact to the Newton tolerance.
-    derivative_solver: 'iterative' (default) or 'direct', how each time step's linearized
-        system is solved for the derivatives (`differentiable_trajectory`).
+    derivative_solver: 'iterative' or 'direct', how each time step's linearized system is
+        solved for the derivatives (`differentiable_trajectory`); default: 'iterative' in
+        reverse mode, 'direct' in forward mode (the faster of the two in each, measured in
+        benchmarks/gradient_cost.py).
     Returns a `SensitivityResult`. Raises `SimulationError` if a step did not converge, and
     `ModelError` for unknown or non-differentiable parameters.
     """
@@ -348,6 +350,8 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
             from .assembly import assemble
             q_star, qd_star = (jnp.asarray(v) for v in assemble(model, t0, q_star, qd_star))
         aux = (jnp.asarray(q_star), jnp.asarray(qd_star))
+        if derivative_solver is None:
+            derivative_solver = "iterative" if mode == "reverse" else "direct"
         if derivative_solver not in DERIVATIVE_SOLVERS:
             raise ModelError([Problem("sensitivity", f"derivative_solver must be one of "
                                       f"{DERIVATIVE_SOLVERS}, got {derivative_solver!r}",
