@@ -208,10 +208,10 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
         raise ModelError([Problem("sensitivity", f"derivative_solver must be one of "
                                   f"{DERIVATIVE_SOLVERS}, got {derivative_solver!r}",
                                   "choose 'iterative' or 'direct'")])
-    exact_last = derivative_solver == "direct"
     integ = integrator or GeneralizedAlpha()
     free = np.asarray(model.top.free, dtype=np.int32)
     nx = free.size + model.top.n_constraints
+    exact_last = derivative_solver == "direct" or nx == 0   # nothing to iterate on
     h = jnp.asarray(dt, dtype=float)
     q0 = model.p.q0 if q0 is None else q0
     qd0 = model.p.qd0 if qd0 is None else qd0
