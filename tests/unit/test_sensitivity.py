@@ -35,6 +35,7 @@ def test_tip_deflection_of_spin_up_beam(mode):
         assert abs(g) > 0
 
 
+@pytest.mark.slow
 def test_peak_fibre_stress_of_slider_crank_rod():
     m = slider_crank(elements=4)
     t_end, dt = 0.01, 1e-4
@@ -80,6 +81,7 @@ def test_bad_requests():
                        derivative_solver="guess")
 
 
+@pytest.mark.slow
 def test_iterative_and_direct_derivative_solvers_agree():
     """GMRES preconditioned with the modified-Newton matrix (default) against the exact matrix
     factored at every step: the same discrete derivatives to ~1e-9."""

@@ -37,7 +37,7 @@ def _state(model, seed=0):
 
 # a representative set in the default run (tangent- and chord-frame links, a closed loop with
 # three elastic links); the other models in the slow run
-DEFAULT_RUN = {"spin_up_tangent", "spinning_chord", "slider_crank_chord", "four_bar_all_elastic"}
+DEFAULT_RUN = {"spin_up_tangent", "spinning_chord", "four_bar_all_elastic"}
 
 
 @pytest.mark.parametrize("name", [n if n in DEFAULT_RUN else pytest.param(n, marks=pytest.mark.slow)
