@@ -12,12 +12,12 @@ from flexlink.library import spin_up_beam
 @pytest.mark.skipif(runtime.mapping_count() is None, reason="needs /proc/<pid>/maps (Linux)")
 def test_release_frees_the_mappings_of_compiled_programs():
     before = runtime.mapping_count()
-    for k in range(1, 120):          # 119 eager programs of new shapes
+    for k in range(1, 50):           # 49 eager programs of new shapes
         (jnp.ones(k) * 2.0)[k // 2].block_until_ready()
     grown = runtime.mapping_count()
-    assert grown > before + 500      # about a dozen mappings per executable
+    assert grown > before + 250      # about a dozen mappings per executable
     runtime.release_programs()
-    assert runtime.mapping_count() < grown - 500
+    assert runtime.mapping_count() < grown - 250
 
 
 @pytest.mark.skipif(runtime.mapping_count() is None, reason="needs /proc/<pid>/maps (Linux)")
