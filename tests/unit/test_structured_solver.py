@@ -35,9 +35,9 @@ def _state(model, seed=0):
             jnp.asarray(rng.standard_normal(nc)))
 
 
-# a representative set in the default run (tangent- and chord-frame links, a closed loop with
-# three elastic links); the other models in the slow run
-DEFAULT_RUN = {"spin_up_tangent", "spinning_chord", "four_bar_all_elastic"}
+# a representative pair in the default run (a tangent- and a chord-frame link); the closed
+# loops and the other models in the slow run
+DEFAULT_RUN = {"spin_up_tangent", "spinning_chord"}
 
 
 @pytest.mark.parametrize("name", [n if n in DEFAULT_RUN else pytest.param(n, marks=pytest.mark.slow)

@@ -38,6 +38,7 @@ def test_slider_deviation_from_rigid(coupled):
     assert dev == pytest.approx(REF["slider_deviation_from_rigid_max"], rel=0.2)
 
 
+@pytest.mark.slow
 def test_without_geometric_stiffening_the_bending_response_changes():
     """The axial load reaches ~12 % of the buckling load, so K_G changes bending by ~10 %."""
     lin = run_case("slider_crank_flexible", elements=8, dt=1e-5, formulation="linear")
