@@ -51,6 +51,10 @@ def test_netcdf_round_trip_is_atomic(run, tmp_path):
     np.testing.assert_array_equal(back["beam_tip_axial"], ds["beam_tip_axial"])
     assert back.attrs["model_file_sha256"] == "abc"
     assert back["beam_sigma_top"].attrs["units"] == "Pa"
+    # the file gets a plain new file's permissions (0666 less the umask), not mkstemp's 0600
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert os.stat(p).st_mode & 0o777 == 0o666 & ~mask
     # a failing write leaves the previous file intact and no temp file behind
     bad = ds.copy()
     bad.attrs["oops"] = object()

@@ -38,6 +38,23 @@ def remove_stale_temps(path: Path) -> list[Path]:
     return removed
 
 
+def _default_mode(tmp) -> None:
+    """Give a temp file the permissions a plain new file would get (0666 less the umask):
+    mkstemp creates it readable by its owner only."""
+    mask = None
+    try:  # read without changing it (os.umask sets the process-wide mask while it reads)
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    mask = int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    if mask is None:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write `data` to `path` atomically: temp file in the same folder, fsync, os.replace."""
     path = Path(path)
@@ -48,6 +65,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        _default_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -86,6 +104,7 @@ def write_results(ds, path) -> Path:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        _default_mode(tmp)
         os.replace(tmp, path)
         try:  # make the rename durable
             dfd = os.open(path.parent, os.O_RDONLY)
