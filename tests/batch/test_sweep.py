@@ -57,7 +57,8 @@ def test_one_trace_per_structure(crank, crank_sweep):
     assert sol.node_displacement("rod", "mid").shape[0] == res.t.size
 
 
-@pytest.mark.parametrize("tight", [True, pytest.param(False, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("tight", [pytest.param(True, marks=pytest.mark.slow),
+                                   pytest.param(False, marks=pytest.mark.slow)])
 def test_open_chain_equals_one_by_one(tight):
     """Batched and single runs agree to 1e-12 in q and q̇, with the default (modified) Newton
     and with full Newton converged to round-off."""

@@ -35,9 +35,9 @@ def _state(model, seed=0):
             jnp.asarray(rng.standard_normal(nc)))
 
 
-# a representative pair in the default run (a tangent- and a chord-frame link); the closed
+# one representative model in the default run (a tangent-frame link); the chord frame, closed
 # loops and the other models in the slow run
-DEFAULT_RUN = {"spin_up_tangent", "spinning_chord"}
+DEFAULT_RUN = {"spin_up_tangent"}
 
 
 @pytest.mark.parametrize("name", [n if n in DEFAULT_RUN else pytest.param(n, marks=pytest.mark.slow)

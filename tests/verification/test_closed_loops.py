@@ -87,6 +87,7 @@ def test_slider_driven_through_dead_centre_stops_with_time_and_joints():
     assert "locks" in str(e) or "singular" in str(e)
 
 
+@pytest.mark.slow
 def test_flexible_slider_crank_short_run_constraint_drift_and_rigid_limit():
     model = slider_crank(elements=4).compile()
     sol = fl.simulate(model, 0.01, 1e-5)
