@@ -22,6 +22,7 @@ def crank_sweep(crank):
                     t_end=T_END, dt=DT, save_every=5)
 
 
+@pytest.mark.slow
 def test_sweep_equals_one_by_one(crank, crank_sweep):
     res = crank_sweep
     assert res.n_variants == 4 and np.all(res.code == 0)

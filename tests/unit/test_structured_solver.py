@@ -121,7 +121,8 @@ def _two_link_arm(elements=6):
 TIGHT = dict(atol=1e-14, rtol=1e-12)
 
 
-@pytest.mark.parametrize("case", ["spin_up", pytest.param("slider_crank", marks=pytest.mark.slow),
+@pytest.mark.parametrize("case", [pytest.param("spin_up", marks=pytest.mark.slow),
+                                  pytest.param("slider_crank", marks=pytest.mark.slow),
                                   pytest.param("two_link_arm", marks=pytest.mark.slow)])
 def test_banded_and_dense_simulations_agree(case):
     model, t_end, dt = {

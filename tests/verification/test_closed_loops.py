@@ -71,6 +71,7 @@ def test_redundant_four_bar_is_refused_naming_the_joints():
     assert "redundant" in str(err.value)
 
 
+@pytest.mark.slow
 def test_slider_driven_through_dead_centre_stops_with_time_and_joints():
     """Driving the slider past x = R + L (the dead centre) cannot be followed by the crank."""
     mech = slider_crank(crank_length=R, rod_length=L)
