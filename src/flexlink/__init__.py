@@ -79,6 +79,7 @@ from .integrators.generalized_alpha import GeneralizedAlpha  # noqa: E402
 from .io.netcdf import load_results, write_results  # noqa: E402
 from .model import Model  # noqa: E402
 from .results.solution import Solution  # noqa: E402
+from .forces import Actuator, Bushing, SpringDamper  # noqa: E402
 from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  # noqa: E402
                    PinSlotJoint, PointLoad, PrismaticJoint, RevoluteJoint, RigidBody,
                    SliderJoint, register_joint)
@@ -86,7 +87,7 @@ from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  #
 from ._version import __version__  # noqa: E402
 
 __all__ = [
-    "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
+    "Actuator", "Bushing", "SpringDamper", "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
     "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError", "PinSlotJoint", "PointLoad",
     "Prescribed",
     "PrismaticJoint", "Problem", "RevoluteJoint", "RigidBody", "SimulationError", "SliderJoint",

@@ -16,11 +16,12 @@ from typing import Any, Callable, Literal, Union
 
 from pydantic import Field, model_validator
 
+from .forces import Actuator, Bushing, ForceElement, SpringDamper
 from .items import At, Drive, Item, Point
 from .joints import (JOINT_PARAMS, JOINT_TYPES, ClampJoint, Joint, JointType, PinSlotJoint,
                      PrismaticJoint, RevoluteJoint, SliderJoint, register_joint)
 
-__all__ = ["JOINT_PARAMS", "JOINT_TYPES", "ClampJoint", "ElasticLink", "Item", "Joint",
+__all__ = ["Actuator", "Bushing", "ForceElement", "SpringDamper", "JOINT_PARAMS", "JOINT_TYPES", "ClampJoint", "ElasticLink", "Item", "Joint",
            "JointDrive", "JointLoad", "JointType", "Mechanism", "PinSlotJoint", "PointLoad",
            "PrismaticJoint", "RevoluteJoint", "RigidBody", "SliderJoint", "register_joint"]
 
@@ -121,11 +122,13 @@ class JointDrive(Item):
 
 class JointLoad(Item):
     """A generalized force on a free joint: torque [N m] (revolute) or force [N] (prismatic),
-    given by ``fn(t, q, qd)`` with the joint's coordinate and speed (Python API only), and/or a
-    spring-damper ``−stiffness (q − rest) − damping q̇``, and/or a PD controller tracking a drive
-    law: ``kp (θ_ref − q) + kd (θ̇_ref − q̇)``."""
+    the sum of a constant `torque` (positive in the sense of the joint coordinate), ``fn(t, q,
+    qd)`` with the joint's coordinate and speed (Python API only), a spring-damper
+    ``−stiffness (q − rest) − damping q̇``, and a PD controller tracking a drive law:
+    ``kp (θ_ref − q) + kd (θ̇_ref − q̇)``."""
 
     joint: str
+    torque: float = 0.0
     fn: Callable[[Any, Any, Any], Any] | None = None
     stiffness: float = 0.0
     damping: float = 0.0
@@ -154,7 +157,7 @@ class PointLoad(Item):
 
 
 Item = Union[RigidBody, ElasticLink, RevoluteJoint, PrismaticJoint, ClampJoint, PinSlotJoint,
-             SliderJoint, JointDrive, JointLoad, PointLoad]
+             SliderJoint, JointDrive, JointLoad, PointLoad, SpringDamper, Actuator, Bushing]
 
 
 class Mechanism:

@@ -16,6 +16,9 @@ Layout::
     drive = {law = "spin_up", final_speed = 6.0, spin_up_time = 15.0}
     [[joint_load]]                       # joint, stiffness, damping, rest, kp, kd, target = {law = ...}
     [[point_load]]                       # body, at, force, frame
+    [[spring_damper]]                    # body_a, at_a, body_b, at_b, stiffness, damping, rest_length, curve
+    [[actuator]]                         # body_a, at_a, body_b, at_b, force, law = {law = ...}
+    [[bushing]]                          # body_a, at_a, body_b, at_b, stiffness, damping, rest
     [[analysis]]                         # type = "transient" | "static" | "modes"
     type = "transient"
     t_end = 20.0
@@ -232,6 +235,10 @@ def _reference_problems(top, names, probs):
         check("joint_load", d, "joint", joints, "joints")
     for d in top.point_load:
         check("point_load", d, "body", bodies, "bodies")
+    for section in ("spring_damper", "actuator", "bushing"):
+        for d in getattr(top, section):
+            check(section, d, "body_a", bodies, "bodies")
+            check(section, d, "body_b", bodies, "bodies")
 
 
 def check_model(path, text: str | None = None) -> list[Problem]:

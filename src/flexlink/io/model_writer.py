@@ -9,12 +9,14 @@ import tomli_w
 from pydantic import BaseModel
 
 from ..drives import DriveLaw
+from ..forces import Actuator, Bushing, SpringDamper
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
 from .netcdf import atomic_write_bytes
 
 SCHEMA_VERSION = 1
 _SECTION_OF = ((RigidBody, "rigid_body"), (ElasticLink, "elastic_link"), (JointType, "joint"),
-               (JointLoad, "joint_load"), (PointLoad, "point_load"))
+               (JointLoad, "joint_load"), (PointLoad, "point_load"),
+               (SpringDamper, "spring_damper"), (Actuator, "actuator"), (Bushing, "bushing"))
 
 
 def _plain(v):

@@ -17,6 +17,7 @@ from typing import Annotated, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 from ..drives import DRIVE_LAWS
+from ..forces import Actuator, Bushing, SpringDamper
 from ..spec import JOINT_TYPES, ElasticLink, JointLoad, PointLoad, RigidBody
 
 SCHEMA_VERSION = 1
@@ -83,12 +84,16 @@ class FileS(_S):
     joint: list[dict] = []
     joint_load: list[dict] = []
     point_load: list[dict] = []
+    spring_damper: list[dict] = []
+    actuator: list[dict] = []
+    bushing: list[dict] = []
     analysis: Union[dict, list[dict]] = []
 
 
 #: file section → spec class ("joint": any registered joint type, by its `type` tag)
 SECTIONS = {"rigid_body": RigidBody, "elastic_link": ElasticLink, "joint": None,
-            "joint_load": JointLoad, "point_load": PointLoad}
+            "joint_load": JointLoad, "point_load": PointLoad, "spring_damper": SpringDamper,
+            "actuator": Actuator, "bushing": Bushing}
 
 
 def _tag(cls, field):
@@ -230,7 +235,7 @@ def describe(err: dict, section: str) -> tuple[str, str]:
     if t == "union_type" or t.endswith("_type") or t in _EXPECT:
         exp = _EXPECT.get(t, err["msg"].lower())
         if section in ("joint", "point_load") and loc.endswith("_at") or loc.endswith(".at") \
-                or loc in ("at", "parent_at", "child_at"):
+                or loc in ("at", "parent_at", "child_at", "at_a", "at_b"):
             exp = "a place: a node or point name in quotes, or [x, y]"
         return (f"{loc} must be {exp}, got {fmt(given)}",
                 f"write {loc} as {exp}" + (" (numbers without quotes)" if "number" in exp

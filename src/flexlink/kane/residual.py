@@ -24,6 +24,7 @@ import numpy as np
 from ..elements.rigid import body_residual
 from ..frames import hat
 from ..model.model import Model
+from . import force_elements
 from .kinematics import (body_frame_list, body_frames, body_motion, element_states,
                          nodal_vectors, node_frame, point_position, rotation_variation)
 
@@ -94,13 +95,15 @@ def place_frame(model: Model, q, body: int, node):
 
 
 def applied_force(model: Model, q, qd, t):
-    """Generalized applied forces (n_full,) of joint loads and point loads (part of F, eq 24)."""
+    """Generalized applied forces (n_full,) of joint loads, point loads and force elements (part
+    of F, eq 24)."""
     top, prm = model.top, model.p
     out = jnp.zeros(top.n_full)
     tgt = iter(prm.jl_targets)
     for i, (c, fn, has_t) in enumerate(zip(top.loads.joint_coords, top.loads.joint_fns,
                                            top.loads.joint_has_target)):
-        tau = -prm.jl_stiffness[i] * (q[c] - prm.jl_rest[i]) - prm.jl_damping[i] * qd[c]
+        tau = (prm.jl_torque[i] - prm.jl_stiffness[i] * (q[c] - prm.jl_rest[i])
+               - prm.jl_damping[i] * qd[c])
         if has_t:
             th, thd, _ = next(tgt)(t)
             tau = tau + prm.jl_kp[i] * (th - q[c]) + prm.jl_kd[i] * (thd - qd[c])
@@ -118,7 +121,7 @@ def applied_force(model: Model, q, qd, t):
         if follower:
             force = place_frame(model, q, b, node) @ force
         out = out + jax.vjp(pos, q)[1](force)[0]
-    return out
+    return out + force_elements.generalized_force(model, q, qd, t)
 
 
 def residual(model: Model, q, qd, qdd, t):

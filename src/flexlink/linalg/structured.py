@@ -79,7 +79,7 @@ class Layout:
 
 def border_nodes(model: Model) -> set:
     """Nodes (`NodeRef`) whose coordinates go to the border: parent side of every joint, child
-    side of loop-closing joints, nodes with a point load."""
+    side of loop-closing joints, nodes with a point load or a force element."""
     top = model.top
     out = set()
     for jt in top.joints:
@@ -88,6 +88,7 @@ def border_nodes(model: Model) -> set:
         if jt.cut and jt.child_node is not None:
             out.add(jt.child_node)
     out.update(n for n in top.loads.point_node if n is not None)
+    out.update(n for n in top.forces.node_a + top.forces.node_b if n is not None)
     return out
 
 

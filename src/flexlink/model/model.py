@@ -124,6 +124,24 @@ class LoadTop:
 
 
 @dataclass(frozen=True)
+class ForceTop:
+    """Static part of the force elements (`flexlink.forces`), in the order they were added:
+    kind ('spring_damper' | 'actuator' | 'bushing'), body index (−1 ground) and `NodeRef` (or
+    None) of places A and B, Python law fn (or None), whether a tabulated curve / a drive law
+    is given, and the names."""
+
+    kinds: tuple[str, ...] = ()
+    body_a: tuple[int, ...] = ()
+    node_a: tuple[NodeRef | None, ...] = ()
+    body_b: tuple[int, ...] = ()
+    node_b: tuple[NodeRef | None, ...] = ()
+    fns: tuple[Callable | None, ...] = ()
+    has_curve: tuple[bool, ...] = ()
+    has_law: tuple[bool, ...] = ()
+    names: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Topology:
     """Everything about a model that fixes the shape of the computation (hashable, static).
     dim: 2 (planar); families: the element families present, in the order of Params.elements."""
@@ -143,6 +161,7 @@ class Topology:
     cut_joints: tuple[int, ...]
     n_constraints: int
     loads: LoadTop
+    forces: ForceTop = ForceTop()
 
     @property
     def n_free(self) -> int:
@@ -196,6 +215,15 @@ class Params(eqx.Module):
     jl_targets: tuple
     pl_force: jax.Array          # (n_pl, d) [N]
     pl_point: jax.Array          # (n_pl, d) body-frame point [m] (rigid bodies / ground)
+    jl_torque: jax.Array = None   # (n_jl,) constant torque [N m] or force [N]
+    fe_point_a: jax.Array = None  # (n_fe, d) body-frame point of place A [m]
+    fe_point_b: jax.Array = None  # (n_fe, d) of place B
+    fe_stiffness: jax.Array = None  # (n_fe, 3): k (spring) or (k_x, k_y, k_θ) (bushing)
+    fe_damping: jax.Array = None  # (n_fe, 3)
+    fe_rest: jax.Array = None     # (n_fe, 3): rest length (spring) or rest pose (bushing)
+    fe_force: jax.Array = None    # (n_fe,) constant actuator force [N]
+    fe_laws: tuple = ()          # drive laws of the actuators that have one
+    fe_curves: tuple = ()        # (elongations, tensions) of the springs that have a curve
 
 
 class Model(eqx.Module):

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 
 from ..elements.family import FAMILIES
 from ..elements.rigid import RigidBodies
+from ..forces import Bushing
 from ..frames import Frame, planar
 from ..spec import JOINT_PARAMS, JointDrive, Mechanism
 from .model import Params, Topology
@@ -91,15 +92,35 @@ def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
     jl = [items[n] for n in plan.joint_loads]
     pl = [items[n] for n, _ in plan.point_loads]
     pl_pt = [_point(mech, it.body, it.at, place) for it, (_, place) in zip(pl, plan.point_loads)]
+    fe = [(items[n], pa, pb) for n, pa, pb in plan.force_elements]
+    fe_a = [_point(mech, it.body_a, it.at_a, pa) for it, pa, _ in fe]
+    fe_b = [_point(mech, it.body_b, it.at_b, pb) for it, _, pb in fe]
+    fe_k, fe_c, fe_rest, fe_force = [], [], [], []
+    for it, _, _ in fe:
+        if isinstance(it, Bushing):
+            fe_k.append(it.stiffness), fe_c.append(it.damping), fe_rest.append(it.rest)
+        else:
+            z = (0.0, 0.0)
+            fe_k.append((getattr(it, "stiffness", 0.0),) + z)
+            fe_c.append((getattr(it, "damping", 0.0),) + z)
+            fe_rest.append((getattr(it, "rest_length", 0.0),) + z)
+        fe_force.append(getattr(it, "force", 0.0))
     return Params(
         elements=tuple(elements), node_pos=tuple(node_pos), rigid=rb,
         parent_frame=_stack_frames(pframes, top.dim), child_frame=_stack_frames(cframes, top.dim),
         joint_param=_f(jparams).reshape(-1, JOINT_PARAMS),
         drives=tuple(drives[n].function() for n in plan.drives), gravity=_f(mech.gravity),
         q0=q0, qd0=qd0,
-        jl_stiffness=_f([x.stiffness for x in jl]), jl_damping=_f([x.damping for x in jl]),
+        jl_stiffness=_f([x.stiffness for x in jl]), jl_torque=_f([x.torque for x in jl]), jl_damping=_f([x.damping for x in jl]),
         jl_rest=_f([x.rest for x in jl]), jl_kp=_f([x.kp for x in jl]),
         jl_kd=_f([x.kd for x in jl]),
         jl_targets=tuple(x.target.function() for x in jl if x.target is not None),
         pl_force=_f([x.force for x in pl]).reshape(-1, top.dim),
-        pl_point=_f(pl_pt).reshape(-1, top.dim))
+        pl_point=_f(pl_pt).reshape(-1, top.dim),
+        fe_point_a=_f(fe_a).reshape(-1, top.dim), fe_point_b=_f(fe_b).reshape(-1, top.dim),
+        fe_stiffness=_f(fe_k).reshape(-1, 3), fe_damping=_f(fe_c).reshape(-1, 3),
+        fe_rest=_f(fe_rest).reshape(-1, 3), fe_force=_f(fe_force),
+        fe_laws=tuple(it.law.function() for it, _, _ in fe if getattr(it, "law", None)
+                      is not None),
+        fe_curves=tuple((_f([x for x, _ in it.curve]), _f([y for _, y in it.curve]))
+                        for it, _, _ in fe if getattr(it, "curve", None) is not None))

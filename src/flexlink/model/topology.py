@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from ..elements.family import FAMILIES
 from ..errors import ModelError, Problem
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
-from .model import BodyTop, FamilyTop, JointTop, LinkTop, LoadTop, Topology
+from ..forces import ForceElement
+from .model import BodyTop, FamilyTop, ForceTop, JointTop, LinkTop, LoadTop, Topology
 from .names import NameIndex, parse_node
 
 FORMULATIONS = ("coupled", "simplified", "linear", "rigid")
@@ -46,6 +47,7 @@ class Plan:
     drives: tuple[str, ...]
     joint_loads: tuple[str, ...]
     point_loads: tuple[tuple[str, Place], ...]
+    force_elements: tuple[tuple[str, Place, Place], ...] = ()
 
 
 def _positive(problems, item, field, value, unit):
@@ -117,10 +119,32 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
             if not math.isfinite(v) or v < 0:
                 problems.append(Problem(jl.name, f"{field} must be ≥ 0, got {v}",
                                         f"give {field} as a non-negative number"))
+        if not math.isfinite(jl.torque):
+            problems.append(Problem(jl.name, f"torque must be finite, got {jl.torque}",
+                                    "give the constant torque in N m (force in N)"))
         if (jl.kp or jl.kd) and jl.target is None:
             problems.append(Problem(jl.name, "kp/kd are given but there is no target drive "
                                     "law to track", "add target = {law = ...}, or set kp and "
                                     "kd to 0"))
+    for fe in mech.of_type(ForceElement):
+        _force_element_values(fe, problems)
+
+
+def _force_element_values(fe: ForceElement, problems: list[Problem]):
+    """Range checks of a force element: non-negative stiffness, damping and rest length."""
+    def values(v):
+        return v if isinstance(v, tuple) else (v,)
+
+    for field in ("stiffness", "damping", "rest_length"):
+        if not hasattr(fe, field):
+            continue
+        v = values(getattr(fe, field))
+        if not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in v):
+            problems.append(Problem(fe.name, f"{field} must be ≥ 0, got {getattr(fe, field)!r}",
+                                    f"give {field} as non-negative number(s) in SI units"))
+    if (fe.body_a == fe.body_b and fe.at_a == fe.at_b):
+        problems.append(Problem(fe.name, "both ends are the same place",
+                                "attach at_b to another place or another body"))
 
 
 def resolve_place(mech, body_name, at, problems, item, side) -> Place | None:
@@ -369,8 +393,27 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
         pl_body.append(-1 if pl.body == "ground" else body_index[pl.body])
         pl_node.append(node_ref(pl.body, place))
         pl_plan.append((pl.name, place))
+    fe_items = mech.of_type(ForceElement)
+    fe_plan, fe_top = [], {k: [] for k in ("body_a", "node_a", "body_b", "node_b")}
+    for fe in fe_items:
+        places = []
+        for body, at, side in fe.places():
+            place = resolve_place(mech, body, at, problems, fe.name, f"body_{side}")
+            if place is None:
+                continue
+            fe_top[f"body_{side}"].append(-1 if body == "ground" else body_index[body])
+            fe_top[f"node_{side}"].append(node_ref(body, place))
+            places.append(place)
+        if len(places) == 2:
+            fe_plan.append((fe.name, places[0], places[1]))
     if problems:
         raise ModelError(problems)
+    forces = ForceTop(tuple(fe.kind for fe in fe_items), tuple(fe_top["body_a"]),
+                      tuple(fe_top["node_a"]), tuple(fe_top["body_b"]), tuple(fe_top["node_b"]),
+                      tuple(getattr(fe, "fn", None) for fe in fe_items),
+                      tuple(getattr(fe, "curve", None) is not None for fe in fe_items),
+                      tuple(getattr(fe, "law", None) is not None for fe in fe_items),
+                      tuple(fe.name for fe in fe_items))
 
     driven = [n for n in joint_coord if n in drives]
     prescribed = tuple(joint_coord[n][0] for n in driven)
@@ -386,10 +429,10 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
     top = Topology(mech.name, formulation, 2, n_full, free, prescribed, tuple(coord_names),
                    bodies, tuple(link_tops), fam_tops, tuple(jtops), tuple(range(len(tree))),
                    tuple(range(len(tree), len(all_joints))),
-                   sum(jt.rows for jt in jtops if jt.cut), loads)
+                   sum(jt.rows for jt in jtops if jt.cut), loads, forces)
     plan = Plan(tuple(b.name for b in rigid),
                 tuple((lt.name, lt.family) for lt in link_tops), tuple(jplaces), tuple(driven),
-                tuple(jl.name for jl in jl_items), tuple(pl_plan))
+                tuple(jl.name for jl in jl_items), tuple(pl_plan), tuple(fe_plan))
     points = tuple(((b.name, pn), tuple(xy)) for b in rigid for pn, xy in b.points.items())
     names = NameIndex(tuple(body_index.items()), tuple(link_index.items()),
                       tuple(rigid_index.items()), tuple((jt.name, i) for i, jt in enumerate(jtops)),

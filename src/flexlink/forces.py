@@ -1,0 +1,123 @@
+"""Force elements between two places of any bodies, link nodes or the ground (spec items).
+
+A force element joins place `at_a` of body `body_a` (A) to place `at_b` of `body_b` (B); places
+are given as for loads (`flexlink.spec`: a point of a rigid body or of the ground, a named point,
+or a link node "root", "tip", "mid", "node K"). Each element is massless: it defines a
+deformation measure s(q) of the two places and a force law f(s, ṡ, t), and contributes the
+generalized force Q = −(∂s/∂q)ᵀ f to Kane's generalized active forces (eq 24), so a spring
+derived from a potential ½ k s² is exactly conservative.
+
+- `SpringDamper`: s = L, the distance |p_B − p_A| [m]; f = tension T [N] (positive pulls A and B
+  together): T = stiffness (L − rest_length) + damping L̇ + curve(L − rest_length) + fn(t, L, L̇).
+- `Actuator`: s = L; the force F [N] along the line (positive pushes A and B apart, extending
+  the actuator): F = force + law(t) + fn(t, L, L̇).
+- `Bushing`: s = (x, y, θ): the position of B relative to A in A's frame [m] and the rotation of
+  B's frame relative to A's [rad] (both zero when the bushing is undeformed, minus `rest`); f =
+  K s + C ṡ with diagonal K = stiffness (kx, ky, kθ) and C = damping (cx, cy, cθ): the force
+  [N] and moment [N m] the bushing applies to A, in A's frame (B gets the opposite).
+"""
+from __future__ import annotations
+
+from typing import Any, Callable, ClassVar
+
+from pydantic import field_validator
+
+from .items import At, Drive, Item
+
+__all__ = ["Actuator", "Bushing", "ForceElement", "SpringDamper", "FORCE_ELEMENTS"]
+
+
+class ForceElement(Item):
+    """The two places a force element joins (module doc): `body_a`, `at_a`, `body_b`, `at_b`.
+
+    Class attributes: `kind` (the model-file section is its plural-free name), `n_measure`
+    (components of the deformation measure s)."""
+
+    kind: ClassVar[str] = ""
+    n_measure: ClassVar[int] = 1
+
+    body_a: str
+    at_a: At = (0.0, 0.0)
+    body_b: str
+    at_b: At = (0.0, 0.0)
+
+    def places(self) -> tuple[tuple[str, Any, str], tuple[str, Any, str]]:
+        """((body, at, side name) of A, (body, at, side name) of B)."""
+        return (self.body_a, self.at_a, "a"), (self.body_b, self.at_b, "b")
+
+
+class SpringDamper(ForceElement):
+    """A point-to-point spring-damper (module doc): tension [N]
+
+        T = stiffness (L − rest_length) + damping L̇ + curve(L − rest_length) + fn(t, L, L̇)
+
+    Args:
+        stiffness [N/m] (≥ 0), damping [N s/m] (≥ 0), rest_length [m] (≥ 0): the linear law.
+        curve: a tabulated tension [N] against elongation L − rest_length [m], as pairs
+            (elongation, tension) with increasing elongation; linear interpolation, and linear
+            extrapolation with the slopes of the end segments.
+        fn: (Python only) any differentiable ``fn(t, L, L_dot)`` → an extra tension [N].
+    """
+
+    kind: ClassVar[str] = "spring_damper"
+    stiffness: float = 0.0
+    damping: float = 0.0
+    rest_length: float = 0.0
+    curve: tuple[tuple[float, float], ...] | None = None
+    fn: Callable[[Any, Any, Any], Any] | None = None
+
+    @field_validator("curve")
+    @classmethod
+    def _curve(cls, v):
+        if v is None:
+            return v
+        if len(v) < 2:
+            raise ValueError("curve needs at least 2 points (elongation [m], tension [N])")
+        xs = [p[0] for p in v]
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            raise ValueError("the elongations of curve must increase strictly")
+        return v
+
+
+class Actuator(ForceElement):
+    """A linear actuator between two places (module doc): force [N] along the line from A to
+    B, positive pushing A and B apart:
+
+        F = force + law(t) + fn(t, L, L̇)
+
+    Args:
+        force: a constant force [N].
+        law: a drive law whose value θ(t) is used as a force [N] (e.g. ``{law = "smooth_step",
+            end_value = 50.0, end_time = 0.1}`` ramps the force to 50 N in 0.1 s).
+        fn: (Python only) any differentiable ``fn(t, L, L_dot)`` → an extra force [N].
+    """
+
+    kind: ClassVar[str] = "actuator"
+    force: float = 0.0
+    law: Drive | None = None
+    fn: Callable[[Any, Any, Any], Any] | None = None
+
+
+Triple = tuple[float, float, float]
+
+
+class Bushing(ForceElement):
+    """A planar bushing between two places (module doc): the force and moment it applies to A,
+    in the frame of place A, f = K (s − rest) + C ṡ.
+
+    Args:
+        stiffness: (k_x [N/m], k_y [N/m], k_θ [N m/rad]), each ≥ 0.
+        damping: (c_x [N s/m], c_y [N s/m], c_θ [N m s/rad]), each ≥ 0.
+        rest: the undeformed (x [m], y [m], θ [rad]) of B relative to A.
+    """
+
+    kind: ClassVar[str] = "bushing"
+    n_measure: ClassVar[int] = 3
+    stiffness: Triple = (0.0, 0.0, 0.0)
+    damping: Triple = (0.0, 0.0, 0.0)
+    rest: Triple = (0.0, 0.0, 0.0)
+
+
+#: force element kind (model-file section) → class
+FORCE_ELEMENTS: dict[str, type[ForceElement]] = {
+    c.kind: c for c in (SpringDamper, Actuator, Bushing)}
