@@ -143,14 +143,19 @@ def _open_results(path: Path):
 @app.command()
 def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_version = 1)")):
     """Check a model file and list every problem (syntax, types, missing or unknown keys,
-    unknown names, non-physical values) with how to fix it. Exit code 0 if fine, 2 if not."""
-    from .io.runner import load_checked
+    unknown names, non-physical values) with how to fix it, then whether its loops can close:
+    at t = 0 and over one period of the drives (rigid kinematics; a loop of rigid bodies that
+    cannot close is an error, one that elastic links would have to deform to close a warning).
+    Exit code 0 if fine (warnings allowed), 2 if not."""
+    from .io.runner import check_loops, load_checked
 
     con = _console()
     loaded = load_checked(con, model_file)
     if loaded is None:
         raise typer.Exit(2)
     mech, analyses, _ = loaded
+    if not check_loops(con, model_file, mech, analyses):
+        raise typer.Exit(2)
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
               f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",
               markup=False)

@@ -16,7 +16,8 @@ class JointType(Item):
     Fields: `type` (the tag that names the joint type in model files), the joint's data.
     Class attributes: `n_coords` (coordinates as a tree joint),
     `n_rows` (constraint equations as a loop-closing cut joint), `coordinates` ((kind, unit)
-    per coordinate, e.g. ("angle", "rad")), `tree_allowed`. Methods: `params()` the joint's
+    per coordinate, e.g. ("angle", "rad")), `row_units` (the unit of each constraint row, "m"
+    or "rad"; empty: all "m"), `tree_allowed`. Methods: `params()` the joint's
     packed constants (`JOINT_PARAMS` numbers, traceable), `initial()` its initial coordinates
     and speeds; static `transform(prm, c)` → the `Frame` Q_j of the child attachment in the
     parent attachment frame for coordinates c; static `constraint(a, b, prm)` → g (n_rows,)
@@ -27,6 +28,7 @@ class JointType(Item):
     n_coords: ClassVar[int] = 0
     n_rows: ClassVar[int] = 0
     coordinates: ClassVar[tuple] = ()
+    row_units: ClassVar[tuple] = ()
     tree_allowed: ClassVar[bool] = True
 
     parent: str
@@ -85,6 +87,7 @@ class RevoluteJoint(JointType):
     n_coords: ClassVar[int] = 1
     n_rows: ClassVar[int] = 2
     coordinates: ClassVar[tuple] = (("angle", "rad"),)
+    row_units: ClassVar[tuple] = ("m", "m")
 
     drive: Drive | None = None
     angle: float = 0.0
@@ -111,6 +114,7 @@ class PrismaticJoint(JointType):
     n_coords: ClassVar[int] = 1
     n_rows: ClassVar[int] = 2
     coordinates: ClassVar[tuple] = (("position", "m"),)
+    row_units: ClassVar[tuple] = ("m", "rad")
 
     drive: Drive | None = None
     axis_angle: float = 0.0
@@ -141,6 +145,7 @@ class ClampJoint(JointType):
 
     type: Literal["clamp"] = "clamp"
     n_rows: ClassVar[int] = 3
+    row_units: ClassVar[tuple] = ("m", "m", "rad")
     angle: float = 0.0
 
     def params(self):

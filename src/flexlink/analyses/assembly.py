@@ -19,9 +19,10 @@ from ..kane.equations import with_prescribed
 from ..kane.residual import residual
 from ..model.model import Model
 from ..results.solution import Solution
+from .loop_gap import close_elastically, nearest_closure
 
-__all__ = ["assemble", "check_redundancy", "dependent_joints", "joint_block", "row_joints",
-           "solve_kinematics"]
+__all__ = ["ASSEMBLY_TOL", "assemble", "check_redundancy", "dependent_joints", "joint_block",
+           "row_joints", "solve_kinematics"]
 
 
 def row_joints(model: Model) -> list[str]:
@@ -93,26 +94,52 @@ def _close_loops(model: Model, t0, q, qd, tol, max_iter: int):
     return q, qd, res.code, res.iterations, jnp.max(jnp.abs(constraints(model, q)))
 
 
-def assemble(model: Model, t0: float = 0.0, q_guess=None, qd_guess=None, *, tol: float = 1e-12,
-             max_iter: int = 50):
-    """Consistent (q, q̇) at t0: the free joint coordinates are corrected (minimum norm, starting
-    from the guess) so that g(q) = 0 and Γ q̇ = 0; elastic coordinates stay as given.
+ASSEMBLY_TOL = 1e-12   # [m, rad]: max |g| of an assembled configuration
 
-    Returns (q_full, qd_full) as numpy arrays. Raises SimulationError if it cannot close.
+
+@eqx.filter_jit
+def _consistent_speeds(model: Model, t0, q, qd):
+    """q̇ with the drives' speeds at t0 and Γ q̇ = 0 (minimum-norm joint-speed correction)."""
+    _, qd, _ = with_prescribed(model, t0, q, qd, jnp.zeros_like(q))
+    jb = joint_block(model)
+    gam = constraint_jacobian(model, q)
+    return qd.at[jb].add(lstsq_solve(gam[:, jb], -(gam @ qd)))
+
+
+def assemble(model: Model, t0: float = 0.0, q_guess=None, qd_guess=None, *,
+             tol: float = ASSEMBLY_TOL, max_iter: int = 50):
+    """Consistent (q, q̇) at t0 [s]: the free joint coordinates are corrected (minimum norm,
+    starting from the guess) so that g(q) = 0 and Γ q̇ = 0; elastic coordinates stay as given.
+    Where Newton fails from the guess, the least-squares closure (`loop_gap.nearest_closure`)
+    is tried; where the joint coordinates cannot close the loop at all but elastic links can,
+    the elastic coordinates take the least-strain-energy deformation that closes it
+    (`loop_gap.close_elastically`).
+
+    Returns (q_full, qd_full) as numpy arrays. Raises SimulationError if the loop cannot be
+    closed, with its closure gap [m] and the cut joint.
     """
     q = jnp.asarray(model.p.q0 if q_guess is None else q_guess, dtype=float)
     qd = jnp.asarray(model.p.qd0 if qd_guess is None else qd_guess, dtype=float)
     if model.top.n_constraints == 0:
         return np.array(q), np.array(qd)
-    q, qd, code, it, gmax = _close_loops(model, jnp.asarray(t0, dtype=float), q, qd, tol,
-                                         max_iter)
-    if int(code) != OK:
-        ratio, names = dependent_joints(model, np.asarray(q))
-        raise SimulationError("the loops cannot be closed (assembly failed)", time=t0,
-                              residual=float(gmax), iterations=int(it),
-                              remedy="give a better initial guess of the joint angles"
-                              + (f"; joints involved: {', '.join(names)}" if names else ""))
-    return np.array(q), np.array(qd)
+    t = jnp.asarray(t0, dtype=float)
+    q1, qd1, code, _, _ = _close_loops(model, t, q, qd, tol, max_iter)
+    if int(code) == OK:
+        return np.array(q1), np.array(qd1)
+    near = nearest_closure(model, float(t0), np.asarray(q))
+    if near.max_abs <= tol:              # Newton lost its way from the guess; closed anyway
+        return near.q, np.array(_consistent_speeds(model, t, jnp.asarray(near.q), qd))
+    _, qd_set, _ = with_prescribed(model, t, jnp.asarray(near.q), qd, jnp.zeros_like(qd))
+    elastic = close_elastically(model, near.q, np.asarray(qd_set), tol=tol)
+    if elastic is not None:
+        return elastic
+    raise SimulationError(
+        f"the loop cannot close: the attachment points of cut joint {near.joint!r} stay "
+        f"{near.gap:.4g} m apart at best (least-squares closure gap; no initial guess of the "
+        "joint angles can close it)", time=t0, residual=near.max_abs,
+        remedy="correct the lengths and joint places of the loop or the initial value of its "
+               "drive (`flexlink check`, or flexlink.analyses.closure.loop_closure, gives the "
+               "geometric reason), or make a link of the loop elastic")
 
 
 def solve_kinematics(model: Model, times, *, q_guess=None, qd_guess=None) -> Solution:

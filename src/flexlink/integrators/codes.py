@@ -44,8 +44,11 @@ _TEXT = {
                   "avoid the singular configuration (another drive, other lengths), or pass "
                   "allow_redundant=True if the loop is closed by elastic coordinates only"),
     Code.ASSEMBLY_FAILED: ("the loops could not be closed at the start",
-                           "check the lengths and joint places of the loop, or give initial "
-                           "joint angles near an assembled configuration"),
+                           "where a closure gap is reported the loop cannot close with any "
+                           "joint angles: correct the lengths and joint places of the loop or "
+                           "its drive's initial value (`flexlink check` names the geometric "
+                           "reason); otherwise give initial joint angles near an assembled "
+                           "configuration"),
     Code.INVALID: ("invalid parameter values", "give values in the ranges the model accepts"),
     Code.TASK_FAILED: ("the task running this variant failed (worker lost or error)",
                        "run the sweep again; a variant that fails alone can be run with "

@@ -38,6 +38,57 @@ def load_checked(console, path):
     return res.mechanism, res.analyses, res.sha256
 
 
+def horizon(analyses, t_end=None) -> float | None:
+    """The end time [s] of the transient analyses (the `--t-end` override where given), None
+    without a transient analysis."""
+    ends = [a.t_end for a in analyses.values() if a.type == "transient"]
+    if not ends:
+        return None
+    return t_end if t_end is not None else max(ends)
+
+
+def check_loops(console, path, mech, analyses, t_end=None) -> bool:
+    """Check that the loops of `mech` close at t = 0 and over the drives' motion
+    (`flexlink.analyses.closure.loop_closure`) and print what it finds: errors as problems,
+    warnings as "warning:" lines with their fix, else one line saying what closed. Returns False
+    when there is an error (a loop of rigid bodies that cannot close)."""
+    from ..analyses.closure import loop_closure
+
+    rep = loop_closure(mech, t_end=horizon(analyses, t_end))
+    if rep.errors:
+        print_problems(console, path, [f.as_problem() for f in rep.errors])
+    for f in rep.warnings:
+        console.print(f"{path}: warning: {f.joint}: {f.message}", style="yellow", markup=False)
+        console.print(f"      fix: {f.fix}", style="dim", markup=False)
+    if rep.joints and not rep.findings:
+        span = (f" and at every position of the drives over 0 ≤ t ≤ {rep.window:.4g} s "
+                f"({rep.samples + 1} positions, rigid kinematics)" if rep.window > 0 else "")
+        which = ", ".join(repr(j) for j in rep.joints)
+        console.print(f"  {'loop' if len(rep.joints) == 1 else 'loops'} {which} "
+                      f"{'closes' if len(rep.joints) == 1 else 'close'} at t = 0{span}",
+                      markup=False)
+    return not rep.errors
+
+
+def print_assembly(console, sol) -> None:
+    """Print the assembled joint coordinates and speeds at the first time of a `Solution`
+    (named, rad and rad/s or m and m/s; angles also in degrees)."""
+    from ..spec import JOINT_TYPES
+
+    if not sol.t.size:
+        return
+    console.print(f"  assembled state at t = {float(sol.t[0]):.6g} s:", markup=False)
+    top = sol.model.top
+    for jt in top.joints:
+        kinds = JOINT_TYPES[jt.type].coordinates
+        for c, (what, u) in zip(jt.coords, kinds):
+            x, v = float(sol.q[0, c]), float(sol.qd[0, c])
+            deg = f" ({math.degrees(x):.4f} deg)" if u == "rad" else ""
+            driven = "  (driven)" if c in top.prescribed else ""
+            console.print(f"    {jt.name} {what} {x:+.10g} {u}{deg}, speed {v:+.10g} {u}/s"
+                          f"{driven}", markup=False)
+
+
 def _progress_runner(console, model, a, t_end, integ, quiet):
     from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn)
 
@@ -154,6 +205,8 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
     mech, analyses, sha = loaded
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
+    if analyses and not check_loops(console, path, mech, analyses, t_end):
+        return EXIT_INPUT
     if not analyses:
         console.print(f"{path}: no [[analysis]] to run (add one with type = \"transient\", "
                       "\"static\" or \"modes\")", style="red", markup=False)
@@ -180,6 +233,8 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
                 ds = to_dataset(sol, mech, model_file=path, model_sha256=sha,
                                 model_toml=_toml(mech), analysis=key)
                 ds.attrs["t_end"] = te
+                if model.top.n_constraints:
+                    print_assembly(console, sol)
                 _summary_transient(console, sol, ds, wall)
                 if sol.failure is not None:
                     console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)

@@ -15,6 +15,11 @@ Variables (every one has ``units`` and ``long_name``):
   and, with stresses, the section forces of `flexlink.results.stresses`;
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
 - ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
+
+Attributes of a transient result also hold its initial (assembled) state: for every joint
+variable above, ``initial_<joint>_angle`` / ``initial_<joint>_position`` and
+``initial_<joint>_speed`` (the value at the first time, in that variable's units: rad, m,
+rad/s, m/s).
 """
 from __future__ import annotations
 
@@ -125,12 +130,16 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
     dv["qd"] = da(sol.qd, ("time", "coordinate"), "rad/s or m/s", "speeds")
     dv["qdd"] = da(sol.qdd, ("time", "coordinate"), "rad/s2 or m/s2", "accelerations")
 
+    initial = {}      # the assembled joint coordinates and speeds at the first time
     for jt in top.joints:
         kinds = JOINT_TYPES[jt.type].coordinates
         for c, (what, u) in zip(jt.coords, kinds):
+            speed = f"{jt.name}_{'speed' if len(kinds) == 1 else what + '_speed'}"
             dv[f"{jt.name}_{what}"] = da(sol.q[:, c], ("time",), u, f"{what} of joint {jt.name}")
-            dv[f"{jt.name}_{'speed' if len(kinds) == 1 else what + '_speed'}"] = da(
-                sol.qd[:, c], ("time",), f"{u}/s", f"{what} speed of joint {jt.name}")
+            dv[speed] = da(sol.qd[:, c], ("time",), f"{u}/s", f"{what} speed of joint {jt.name}")
+            if t.size:
+                initial[f"initial_{jt.name}_{what}"] = float(sol.q[0, c])
+                initial[f"initial_{speed}"] = float(sol.qd[0, c])
             dv[f"{jt.name}_{'acceleration' if len(kinds) == 1 else what + '_acceleration'}"] = da(
                 sol.qdd[:, c], ("time",), f"{u}/s2", f"{what} acceleration of joint {jt.name}")
             if c in top.prescribed:
@@ -217,6 +226,8 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         "rigid_bodies": ", ".join(b.name for b in top.bodies if b.kind == "rigid"),
         "Conventions": "SI units; link-frame displacements per the link's reference",
     }
+    if kind == "transient":
+        attrs.update(initial)
     if integ is not None:
         for k in ("rho_inf", "atol", "rtol", "max_iter", "modified", "max_halvings"):
             if hasattr(integ, k):
