@@ -85,3 +85,10 @@ def test_slider_crank_example_follows_rigid_kinematics(tmp_path):
     # chord frame: the summary reports the largest transverse displacement along the rod (the
     # tip's is zero by definition)
     assert "transverse (chord frame)" in r.output and "rod tip transverse" not in r.output
+    # the loop is checked before the run, and the assembled state is printed and stored
+    assert "loop 'slider_pin' closes at t = 0 and at every position" in r.output
+    assert "assembled state at t = 0 s:" in r.output
+    assert "guide position +0.45 m, speed" in r.output and "crank_joint angle +0 rad" in r.output
+    assert ds.attrs["initial_guide_position"] == pytest.approx(0.45)
+    assert ds.attrs["initial_crank_joint_speed"] == pytest.approx(150.0)
+    assert ds.attrs["initial_crank_pin_speed"] == pytest.approx(-225.0, rel=1e-6)

@@ -221,7 +221,8 @@ def _finding(model, loop, t_fail, q_fail, worst, t_end) -> ClosureFinding:
     what = f"the loop closed by {name!r} ({_loop_bodies(model, loop)})"
     rigidly = " as a rigid mechanism" if loop.links else ""
     if t_fail == 0.0:
-        when = f"cannot close{rigidly} at the start, {_where(model, 0.0, q_fail)}"
+        when = (f"cannot close{rigidly} at the start, {_where(model, 0.0, q_fail)}, closure "
+                f"gap {gap:.4g} m")
     else:
         when = f"cannot close{rigidly} from {_where(model, t_fail, q_fail)} on"
     if t_w != t_fail:
