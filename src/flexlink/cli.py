@@ -154,7 +154,7 @@ def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_
     if loaded is None:
         raise typer.Exit(2)
     mech, analyses, _ = loaded
-    if not check_loops(con, model_file, mech, analyses):
+    if check_loops(con, model_file, mech, analyses).errors:
         raise typer.Exit(2)
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
               f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",

@@ -67,3 +67,18 @@ def test_shipped_examples_pass_check_without_a_warning(path):
     r = runner.invoke(app, ["check", str(path)])
     assert r.exit_code == 0, r.output
     assert "warning" not in r.output and "problem" not in r.output, r.output
+
+
+@pytest.mark.slow
+def test_run_of_an_elastic_loop_warns_and_stores_the_warning(tmp_path):
+    from flexlink.io.netcdf import load_results
+
+    p = _file(tmp_path, four_bar(crank=0.4, elastic_coupler=True), "elastic")
+    out = tmp_path / "elastic.nc"
+    r = runner.invoke(app, ["run", str(p), "--t-end", "0.0005", "--quiet", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "warning: loop:" in r.output and "assembled state at t = 0 s:" in r.output
+    assert "coupler_joint angle" in r.output and "rad/s" in r.output
+    ds = load_results(out)
+    assert "strain of about 0.14" in ds.attrs["loop_closure_warnings"]
+    assert ds.attrs["initial_crank_joint_angle"] == pytest.approx(0.3)

@@ -1,7 +1,10 @@
 """Running the analyses of a model file (what `flexlink run` does), with a rich progress bar.
 
-Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option);
-3 = an analysis failed (the partial results of a transient run are still written).
+Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option,
+a loop of rigid bodies that cannot close); 3 = an analysis failed (the partial results of a
+transient run are still written). The loops are checked before anything runs
+(`check_loops`); the warnings of that check (a loop that elastic links must deform to close)
+are printed and stored in the results as the attribute ``loop_closure_warnings``.
 """
 from __future__ import annotations
 
@@ -47,11 +50,11 @@ def horizon(analyses, t_end=None) -> float | None:
     return t_end if t_end is not None else max(ends)
 
 
-def check_loops(console, path, mech, analyses, t_end=None) -> bool:
+def check_loops(console, path, mech, analyses, t_end=None):
     """Check that the loops of `mech` close at t = 0 and over the drives' motion
     (`flexlink.analyses.closure.loop_closure`) and print what it finds: errors as problems,
-    warnings as "warning:" lines with their fix, else one line saying what closed. Returns False
-    when there is an error (a loop of rigid bodies that cannot close)."""
+    warnings as "warning:" lines with their fix, else one line saying what closed. Returns the
+    `ClosureReport` (its `errors`: loops of rigid bodies that cannot close)."""
     from ..analyses.closure import loop_closure
 
     rep = loop_closure(mech, t_end=horizon(analyses, t_end))
@@ -67,7 +70,7 @@ def check_loops(console, path, mech, analyses, t_end=None) -> bool:
         console.print(f"  {'loop' if len(rep.joints) == 1 else 'loops'} {which} "
                       f"{'closes' if len(rep.joints) == 1 else 'close'} at t = 0{span}",
                       markup=False)
-    return not rep.errors
+    return rep
 
 
 def print_assembly(console, sol) -> None:
@@ -205,7 +208,8 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
     mech, analyses, sha = loaded
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
-    if analyses and not check_loops(console, path, mech, analyses, t_end):
+    closure = check_loops(console, path, mech, analyses, t_end) if analyses else None
+    if closure is not None and closure.errors:
         return EXIT_INPUT
     if not analyses:
         console.print(f"{path}: no [[analysis]] to run (add one with type = \"transient\", "
@@ -254,6 +258,9 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
             console.print(f"  FAILED: {exc}", style="bold red", markup=False)
             code = EXIT_FAILED
             continue
+        if closure is not None and closure.warnings:
+            ds.attrs["loop_closure_warnings"] = "\n".join(f"{f.joint}: {f.message}"
+                                                          for f in closure.warnings)
         p = write_results(ds, _out_path(out, key, first))
         first = False
         console.print(f"  results: {p}", markup=False)
