@@ -69,7 +69,7 @@ def test_rigid_four_bar_with_a_crank_too_long_is_an_error_at_the_crank_angle():
     assert ("coupler + rocker = 0.35 + 0.3 = 0.65 m < distance from the crank pin to the rocker "
             "pivot = 0.7 m at crank angle 180.") in f.message
     assert "not Grashof" in f.message and "rigid" in f.message
-    assert "shorter crank" in f.fix
+    assert "Grashof (s + l ≤ p + q) with the crank or the ground the shortest link" in f.fix
     # a failure after the end of the analyses is only a warning
     late = loop_closure(crank_too_long(), t_end=0.05)
     assert not late.errors and "after the end of the analyses" in late.warnings[0].message

@@ -230,9 +230,10 @@ def _finding(model, loop, t_fail, q_fail, worst, t_end) -> ClosureFinding:
     late = t_end is not None and t_fail > t_end
     after = f" (after the end of the analyses, t_end = {t_end:g} s)" if late else ""
     reason = _reason(model, loop, q_w, gap)
-    fix = ("change the lengths or joint places of the loop (e.g. a shorter crank, or a longer "
-           "coupler or rocker) or its drive's initial value, or limit the drive to the range "
-           "where the loop closes")
+    fix = ("change the lengths or joint places of the loop or its drive's initial value, or "
+           "limit the drive to the range where the loop closes"
+           + ("; for the crank to turn fully, make the four-bar Grashof (s + l ≤ p + q) with "
+              "the crank or the ground the shortest link" if four_bar(model, loop) else ""))
     drives = _drive_values(model, q_fail)
     if not loop.links:
         msg = f"{what} {when}: {reason}. Its bodies are rigid: it cannot move there{after}"
