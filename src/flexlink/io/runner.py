@@ -1,7 +1,10 @@
 """Running the analyses of a model file (what `flexlink run` does), with a rich progress bar.
 
-Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option);
-3 = an analysis failed (the partial results of a transient run are still written).
+Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option,
+a loop of rigid bodies that cannot close); 3 = an analysis failed (the partial results of a
+transient run are still written). The loops are checked before anything runs
+(`check_loops`); the warnings of that check (a loop that elastic links must deform to close)
+are printed and stored in the results as the attribute ``loop_closure_warnings``.
 """
 from __future__ import annotations
 
@@ -36,6 +39,57 @@ def load_checked(console, path):
         print_problems(console, path, res.problems)
         return None
     return res.mechanism, res.analyses, res.sha256
+
+
+def horizon(analyses, t_end=None) -> float | None:
+    """The end time [s] of the transient analyses (the `--t-end` override where given), None
+    without a transient analysis."""
+    ends = [a.t_end for a in analyses.values() if a.type == "transient"]
+    if not ends:
+        return None
+    return t_end if t_end is not None else max(ends)
+
+
+def check_loops(console, path, mech, analyses, t_end=None):
+    """Check that the loops of `mech` close at t = 0 and over the drives' motion
+    (`flexlink.analyses.closure.loop_closure`) and print what it finds: errors as problems,
+    warnings as "warning:" lines with their fix, else one line saying what closed. Returns the
+    `ClosureReport` (its `errors`: loops of rigid bodies that cannot close)."""
+    from ..analyses.closure import loop_closure
+
+    rep = loop_closure(mech, t_end=horizon(analyses, t_end))
+    if rep.errors:
+        print_problems(console, path, [f.as_problem() for f in rep.errors])
+    for f in rep.warnings:
+        console.print(f"{path}: warning: {f.joint}: {f.message}", style="yellow", markup=False)
+        console.print(f"      fix: {f.fix}", style="dim", markup=False)
+    if rep.joints and not rep.findings:
+        span = (f" and at every position of the drives over 0 ≤ t ≤ {rep.window:.4g} s "
+                f"({rep.samples + 1} positions, rigid kinematics)" if rep.window > 0 else "")
+        which = ", ".join(repr(j) for j in rep.joints)
+        console.print(f"  {'loop' if len(rep.joints) == 1 else 'loops'} {which} "
+                      f"{'closes' if len(rep.joints) == 1 else 'close'} at t = 0{span}",
+                      markup=False)
+    return rep
+
+
+def print_assembly(console, sol) -> None:
+    """Print the assembled joint coordinates and speeds at the first time of a `Solution`
+    (named, rad and rad/s or m and m/s; angles also in degrees)."""
+    from ..spec import JOINT_TYPES
+
+    if not sol.t.size:
+        return
+    console.print(f"  assembled state at t = {float(sol.t[0]):.6g} s:", markup=False)
+    top = sol.model.top
+    for jt in top.joints:
+        kinds = JOINT_TYPES[jt.type].coordinates
+        for c, (what, u) in zip(jt.coords, kinds):
+            x, v = float(sol.q[0, c]), float(sol.qd[0, c])
+            deg = f" ({math.degrees(x):.4f} deg)" if u == "rad" else ""
+            driven = "  (driven)" if c in top.prescribed else ""
+            console.print(f"    {jt.name} {what} {x:+.10g} {u}{deg}, speed {v:+.10g} {u}/s"
+                          f"{driven}", markup=False)
 
 
 def _progress_runner(console, model, a, t_end, integ, quiet):
@@ -154,6 +208,9 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
     mech, analyses, sha = loaded
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
+    closure = check_loops(console, path, mech, analyses, t_end) if analyses else None
+    if closure is not None and closure.errors:
+        return EXIT_INPUT
     if not analyses:
         console.print(f"{path}: no [[analysis]] to run (add one with type = \"transient\", "
                       "\"static\" or \"modes\")", style="red", markup=False)
@@ -180,6 +237,8 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
                 ds = to_dataset(sol, mech, model_file=path, model_sha256=sha,
                                 model_toml=_toml(mech), analysis=key)
                 ds.attrs["t_end"] = te
+                if model.top.n_constraints:
+                    print_assembly(console, sol)
                 _summary_transient(console, sol, ds, wall)
                 if sol.failure is not None:
                     console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)
@@ -199,6 +258,9 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
             console.print(f"  FAILED: {exc}", style="bold red", markup=False)
             code = EXIT_FAILED
             continue
+        if closure is not None and closure.warnings:
+            ds.attrs["loop_closure_warnings"] = "\n".join(f"{f.joint}: {f.message}"
+                                                          for f in closure.warnings)
         p = write_results(ds, _out_path(out, key, first))
         first = False
         console.print(f"  results: {p}", markup=False)
