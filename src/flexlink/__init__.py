@@ -74,10 +74,12 @@ from .results.traced import TracedSolution  # noqa: E402
 from .analyses.sweep import SweepResult, sweep  # noqa: E402
 from . import parameters  # noqa: E402
 from .drives import ConstantSpeed, Harmonic, Prescribed, SmoothStep, SpinUp  # noqa: E402
-from .errors import ModelError, Problem, SimulationError  # noqa: E402
+from .errors import (FlexlinkValidityWarning, ModelError, Problem,  # noqa: E402
+                     SimulationError)
 from .integrators.generalized_alpha import GeneralizedAlpha  # noqa: E402
 from .io.netcdf import load_results, write_results  # noqa: E402
 from .model import Model  # noqa: E402
+from .results.monitors import Monitors, ValidityWarning  # noqa: E402
 from .results.solution import Solution  # noqa: E402
 from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  # noqa: E402
                    PinSlotJoint, PointLoad, PrismaticJoint, RevoluteJoint, RigidBody,
@@ -86,12 +88,13 @@ from .spec import (ClampJoint, ElasticLink, JointDrive, JointLoad, Mechanism,  #
 from ._version import __version__  # noqa: E402
 
 __all__ = [
-    "ClampJoint", "ConstantSpeed", "ElasticLink", "GeneralizedAlpha", "Harmonic", "JointDrive",
-    "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError", "PinSlotJoint", "PointLoad",
+    "ClampJoint", "ConstantSpeed", "ElasticLink", "FlexlinkValidityWarning", "GeneralizedAlpha",
+    "Harmonic", "JointDrive", "JointLoad", "Mechanism", "ModalResult", "Model", "ModelError",
+    "Monitors", "PinSlotJoint", "PointLoad",
     "Prescribed",
     "PrismaticJoint", "Problem", "RevoluteJoint", "RigidBody", "SimulationError", "SliderJoint",
     "SensitivityResult", "SmoothStep", "Solution", "SpinUp", "StaticSolution", "SweepResult",
-    "TracedSolution", "sensitivity", "drives", "load_results",
+    "TracedSolution", "ValidityWarning", "sensitivity", "drives", "load_results",
     "modes", "parameters", "register_joint", "simulate", "solve_static", "sweep",
     "write_results",
 ]

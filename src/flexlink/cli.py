@@ -163,14 +163,20 @@ def run(model_file: Path = typer.Argument(..., help="model file (TOML) with [[an
                                               "analyses go to <name>_<analysis>.nc"),
         t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
                                               "[s] of the transient analyses"),
-        quiet: bool = typer.Option(False, "--quiet", help="no progress bar")):
+        quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+        strict: bool = typer.Option(False, "--strict", help="fail (exit code 3) when a "
+                                    "validity monitor warns (elastic rotation, strain, stress, "
+                                    "energy balance); the results are still written")):
     """Run the analyses of a model file (transient, static, modes): progress bar with simulated
-    time and steps/s, a summary, and the results written atomically as NetCDF-4.
+    time and steps/s, a summary with the validity monitors' findings, and the results written
+    atomically as NetCDF-4.
 
-    Exit code 0: done; 2: the model file has problems (all listed); 3: an analysis failed."""
+    Exit code 0: done; 2: the model file has problems (all listed); 3: an analysis failed (or,
+    with --strict, a validity monitor warned)."""
     from .io.runner import run_file
 
-    raise typer.Exit(run_file(_console(), model_file, output, t_end, quiet=quiet))
+    raise typer.Exit(run_file(_console(), model_file, output, t_end, quiet=quiet,
+                              strict=strict))
 
 
 _SWEEP_HELP = (

@@ -66,3 +66,9 @@ class SimulationError(FlexlinkError, RuntimeError):
         if remedy:
             text += f". What to change: {remedy}"
         super().__init__(text)
+
+
+class FlexlinkValidityWarning(UserWarning):
+    """A run that completed but left the range of its model (a validity monitor fired: see
+    `flexlink.results.monitors`); the message names the item, the time, the value, the limit
+    and what to do."""

@@ -62,6 +62,8 @@ class ElasticLink(Item):
     GA: shear stiffness k G A [N] of the large-rotation beam (default 5/6 · EA/2.6, i.e.
         ν = 0.3: the Euler–Bernoulli limit for slender links); unused by the Euler–Bernoulli
         beam.
+    yield_strength: of the material [Pa] (optional): the stress monitor warns when a fibre
+        stress exceeds it (`flexlink.results.monitors`; needs A, I and the fibre distance).
     """
 
     length: float
@@ -80,6 +82,7 @@ class ElasticLink(Item):
     rayleigh_beta: float = 0.0
     beam: str = "moderate_rotation"
     GA: float | None = None
+    yield_strength: float | None = None
 
     def area(self):
         """Section area A [m²]: A, or πd²/4 from the diameter (None if neither is given)."""

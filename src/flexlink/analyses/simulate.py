@@ -15,6 +15,7 @@ from ..integrators.loop import initial, run_steps, step_count
 from ..integrators.loop import trajectory as _trajectory
 from ..integrators.state import initial_state
 from ..model.model import Model
+from ..results.monitors import Monitors, check_validity, emit
 from ..results.solution import Solution
 from ..runtime import release_programs_if_needed
 from .assembly import assemble as _assemble
@@ -73,7 +74,7 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
              t0: float = 0.0, q0=None, qd0=None, save_every: int = 1, chunks: int = 1,
              progress: Callable[[float, int], None] | None = None,
              raise_on_failure: bool = True, assemble: bool = True,
-             allow_redundant: bool = False) -> Solution:
+             allow_redundant: bool = False, monitors: Monitors | None = Monitors()) -> Solution:
     """Integrate the equations of motion from t0 to t_end with step dt.
 
     Args:
@@ -91,8 +92,12 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
         allow_redundant: skip the redundancy and locking checks on the joint-coordinate block
             of the constraint Jacobian (e.g. a beam clamped at both ends, whose loop is closed by
             the elastic coordinates only).
+        monitors: thresholds of the validity monitors evaluated after the run
+            (`flexlink.results.monitors.Monitors`; None: no checks). Their findings are
+            ``sol.warnings`` and are also emitted as `FlexlinkValidityWarning`s.
     Returns:
-        A `Solution` with the saved states (the initial state first).
+        A `Solution` with the saved states (the initial state first), its validity warnings
+        and energy balance.
     """
     release_programs_if_needed()
     check_settings(t0, t_end, dt, save_every)
@@ -118,6 +123,8 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
                                     allow_redundant=allow_redundant)
         if raise_on_failure:
             raise sol.failure
+    sol.warnings, sol.energy_balance = check_validity(sol, monitors)
+    emit(sol.warnings)
     return sol
 
 

@@ -106,14 +106,21 @@ def run_case(name: str, *, elements: int | None = None, dt: float | None = None,
 
 
 def _timed_simulation(model, t_end, dt, integrator):
+    """(solution, compile time, run time [s]); the validity monitors run after the timing
+    (their warnings are on the solution and in the record)."""
     from ..analyses.simulate import simulate
+    from ..results.monitors import Monitors, check_validity, emit
 
     t0 = time.perf_counter()
-    simulate(model, min(t_end, 2 * dt), dt, integrator=integrator)   # compile (and warm up)
+    simulate(model, min(t_end, 2 * dt), dt, integrator=integrator,    # compile (and warm up)
+             monitors=None)
     compile_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    sol = simulate(model, t_end, dt, integrator=integrator, raise_on_failure=False)
+    sol = simulate(model, t_end, dt, integrator=integrator, raise_on_failure=False,
+                   monitors=None)
     run_s = time.perf_counter() - t0
+    sol.warnings, sol.energy_balance = check_validity(sol, Monitors())
+    emit(sol.warnings)
     return sol, compile_s, run_s
 
 
@@ -121,7 +128,8 @@ def _base(name, model, sol, elements, dt, compile_s, run_s, formulation):
     rec = {"case": name, "code": "flexlink", "formulation": formulation, "elements": elements,
            "dt": dt, "dofs": model.top.n_full, "steps": sol.steps, "compile_s": compile_s,
            "run_s": run_s, "us_per_step": run_s / max(sol.steps, 1) * 1e6,
-           "newton_mean": sol.newton_mean, "completed": sol.failure is None}
+           "newton_mean": sol.newton_mean, "completed": sol.failure is None,
+           "validity_warnings": [str(w) for w in sol.warnings]}
     if sol.failure is not None:
         rec["failure"] = str(sol.failure)
     return rec

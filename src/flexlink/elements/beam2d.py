@@ -45,6 +45,8 @@ class BeamElements2D(eqx.Module):
         alpha_m [1/s], beta_k [s]: Rayleigh damping of the elastic motion.
         A [m²], I [m⁴], c [m]: area, second moment and extreme fibre distance for fibre
             stresses (NaN where unknown).
+        yield_strength [Pa]: of the material, for the stress monitor (NaN where unknown; None
+            in element data built by hand).
     """
 
     origin: jax.Array
@@ -58,6 +60,7 @@ class BeamElements2D(eqx.Module):
     A: jax.Array
     I: jax.Array
     c: jax.Array
+    yield_strength: jax.Array | None = None
 
 
 def to_element_frame(angle, ue):
@@ -214,6 +217,10 @@ class ModerateRotationBeam(LinkFamily):
         "sigma_top": ("ends", "Pa", "fibre stress N/A - M c/I at y = +c"),
         "sigma_bottom": ("ends", "Pa", "fibre stress N/A + M c/I at y = -c")}
     rotation_dof: ClassVar[int] = 2
+    # nodal rotation = slope: moderate rotations; κ = v'' of the undeformed length and a linear
+    # axial field: small strains
+    max_elastic_rotation: ClassVar[float] = 0.3
+    max_axial_strain: ClassVar[float] = 0.01
     description: ClassVar[str] = ("Euler–Bernoulli beam, linear axial and cubic Hermite "
                                   "transverse fields, element-averaged Green–Lagrange "
                                   "membrane strain; nodal rotation = slope (moderate "
@@ -258,7 +265,7 @@ class ModerateRotationBeam(LinkFamily):
 
 def beam_section_data(link, x_nodes, conn):
     """`BeamElements2D` of a straight link along x from its section (`ElasticLink.section`),
-    damping and fibre data."""
+    damping, fibre data and yield strength."""
     sec = link.section()
     area = link.area() if link.area() is not None else (
         link.EA / link.E if link.EA is not None and link.E is not None else None)
@@ -271,7 +278,8 @@ def beam_section_data(link, x_nodes, conn):
     return BeamElements2D(origin=xa, length=xb[:, 0] - xa[:, 0], angle=jnp.zeros(n_e),
                           EA=f(sec["EA"]), EI=f(sec["EI"]), rhoA=f(sec["rhoA"]),
                           alpha_m=f(link.rayleigh_alpha), beta_k=f(link.rayleigh_beta),
-                          A=f(area), I=f(inertia), c=f(fibre))
+                          A=f(area), I=f(inertia), c=f(fibre),
+                          yield_strength=f(getattr(link, "yield_strength", None)))
 
 
 def beam_section_outputs(data, u, formulation):

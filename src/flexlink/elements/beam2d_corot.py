@@ -126,6 +126,10 @@ class CorotationalBeam(LinkFamily):
         "sigma_bottom": ("ends", "Pa", "fibre stress N/A + M c/I at y = -c")}
     rotation_dof: ClassVar[int] = 2
     large_rotation: ClassVar[bool] = True
+    # any rotation; Green–Lagrange axial strain with a linear law: moderate strains (at 20 % the
+    # law differs from one linear in the engineering strain by 10 %)
+    max_elastic_rotation: ClassVar[None] = None
+    max_axial_strain: ClassVar[float] = 0.2
     description: ClassVar[str] = ("co-rotational Euler–Bernoulli beam: cubic Hermite "
                                   "deflection in the frame of each element's chord, "
                                   "Green–Lagrange axial strain; elastic rotations of any size")

@@ -50,7 +50,8 @@ class LargeRotationBeams(eqx.Module):
     """Data of large-rotation beam elements (n_e, ...): origin (n_e, 2) [m], length [m], angle
     φ₀ [rad] of the element axis in the link frame, EA [N], GA [N], EI [N m²], rhoA [kg/m],
     rhoI [kg m] (rotary inertia per length, ρA·EI/EA), alpha_m [1/s], beta_k [s] (Rayleigh damping),
-    A [m²], I [m⁴], c [m] (fibre stresses; NaN where unknown)."""
+    A [m²], I [m⁴], c [m] (fibre stresses; NaN where unknown), yield_strength [Pa] (the stress
+    monitor; NaN where unknown)."""
 
     origin: jax.Array
     length: jax.Array
@@ -65,6 +66,7 @@ class LargeRotationBeams(eqx.Module):
     A: jax.Array
     I: jax.Array
     c: jax.Array
+    yield_strength: jax.Array | None = None
 
 
 def _axes(el):
@@ -154,6 +156,9 @@ class ReissnerBeam(LinkFamily):
         "sigma_bottom": ("ends", "Pa", "fibre stress N/A + M c/I at y = -c")}
     rotation_dof: ClassVar[int] = 2
     large_rotation: ClassVar[bool] = True
+    # any rotation; Green–Lagrange axial strain with a linear law: moderate strains
+    max_elastic_rotation: ClassVar[None] = None
+    max_axial_strain: ClassVar[float] = 0.2
     description: ClassVar[str] = ("geometrically exact (Reissner) beam, linear fields, "
                                   "one-point reduced integration, Green–Lagrange axial "
                                   "strain; nodal rotation = section rotation (any size)")
@@ -171,7 +176,7 @@ class ReissnerBeam(LinkFamily):
             ga = b.EA * (5.0 / 6.0) / (2.0 * 1.3)       # k G A, k = 5/6, ν = 0.3
         rho_i = b.rhoA * b.EI / b.EA      # ρI = ρA r², r² = I/A = EI/EA (homogeneous section)
         return LargeRotationBeams(b.origin, b.length, b.angle, b.EA, ga, b.EI, b.rhoA, rho_i,
-                                  b.alpha_m, b.beta_k, b.A, b.I, b.c)
+                                  b.alpha_m, b.beta_k, b.A, b.I, b.c, b.yield_strength)
 
     def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
         if formulation == "simplified":

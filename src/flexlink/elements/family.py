@@ -44,6 +44,13 @@ class LinkFamily(abc.ABC):
     where = 'element' (one value per element, shape (1,)) or 'ends' (shape (2,): at its first
     and last node)), rotation_dof (the node DOF that turns the node frame, or None), Data (the
     element data class), large_rotation (valid for large elastic rotations), description.
+
+    The range of validity, read by the validity monitors (`flexlink.results.monitors`):
+    max_elastic_rotation [rad] (the largest rotation of a deformed node frame relative to the
+    link frame the element represents; None: any size), max_axial_strain [-] (the largest
+    |axial strain| its strain measure and linear-elastic law are meant for; None: no limit),
+    damping_fields (the fields of Data holding physical damping coefficients: zeroing them
+    removes the damping; the energy balance measures the dissipation that way).
     """
 
     name: ClassVar[str]
@@ -56,6 +63,9 @@ class LinkFamily(abc.ABC):
     section_info: ClassVar[dict] = {}
     rotation_dof: ClassVar[int | None] = None
     large_rotation: ClassVar[bool] = False
+    max_elastic_rotation: ClassVar[float | None] = None
+    max_axial_strain: ClassVar[float | None] = None
+    damping_fields: ClassVar[tuple[str, ...]] = ("alpha_m", "beta_k")
     description: ClassVar[str] = ""
     Data: ClassVar[type]
 

@@ -20,13 +20,20 @@ Layout::
     type = "transient"
     t_end = 20.0
     dt = 1e-3
+    [monitors]                           # optional: validity monitors of the transient runs
+    elastic_rotation = "family"          # or a limit [rad], or false (off)
+    strain = "family"                    # or a limit [-], or false
+    stress = "yield"                     # each link's yield_strength, or a limit [Pa], or false
+    energy = 0.01                        # unexplained energy / energy scale, or false
+    numerical_dissipation = 0.05         # numerical damping at rho_inf < 1 / scale, or false
 
 The tables are the spec items of `flexlink.spec` themselves (`flexlink.io.schema`): the keys of
 a table are the fields of its item class. Drive laws: ``constant_speed`` (speed, initial),
 ``spin_up`` (final_speed, spin_up_time, initial), ``smooth_step`` (start_value, end_value,
 start_time, end_time), ``harmonic`` (amplitude, frequency, mean, phase).
 
-`load_model` returns ``(Mechanism, analyses)``; `check_model` returns every problem of a file
+`load_model` returns ``(Mechanism, analyses)`` (`load_monitors` the [monitors] table as a
+`flexlink.results.monitors.Monitors`); `check_model` returns every problem of a file
 (syntax, types, missing and unknown keys, unknown names, non-physical values) as a list of
 `flexlink.Problem`, each naming the item and its line; `save_model` writes a mechanism back
 (round trip, `flexlink.io.model_writer`).
@@ -43,14 +50,15 @@ from pydantic import ValidationError
 
 from ..errors import ModelError, Problem
 from ..model.topology import check_values
+from ..results.monitors import Monitors, normalize_monitors
 from ..spec import Mechanism
 from .model_writer import dumps_model, mechanism_tables, save_model
 from .schema import (ANALYSIS_TYPES, FORMULATIONS, SCHEMA_VERSION, SECTIONS, FileS, ModesS,
                      StaticS, TransientS, as_tuples, describe, fmt, section_adapter)
 
 __all__ = ["ANALYSIS_TYPES", "FORMULATIONS", "SCHEMA_VERSION", "ModesS", "StaticS",
-           "TransientS", "check_model", "dumps_model", "load_model", "mechanism_tables",
-           "save_model"]
+           "TransientS", "check_model", "dumps_model", "load_model", "load_monitors",
+           "mechanism_tables", "save_model"]
 
 
 class _Loaded:
@@ -58,6 +66,7 @@ class _Loaded:
         self.problems: list[Problem] = []
         self.mechanism: Mechanism | None = None
         self.analyses: dict[str, Any] = {}
+        self.monitors = Monitors()
         self.sha256 = ""
 
 
@@ -125,7 +134,7 @@ def _top_level(data: dict, label: str, probs: list[Problem]):
         gravity=[0.0, 0.0], **{s: [d for d in data.get(s, []) if isinstance(d, dict)]
                                if isinstance(data.get(s), list) else [] for s in SECTIONS},
         analysis=data.get("analysis", []) if isinstance(data.get("analysis"), (dict, list))
-        else [])
+        else [], monitors=data["monitors"] if isinstance(data.get("monitors"), dict) else {})
     return top, True
 
 
@@ -179,11 +188,26 @@ def _analyses(top, probs) -> dict:
     return out
 
 
+def _monitors(top, probs) -> Monitors:
+    """The [monitors] table as `Monitors` (the defaults, and a problem, if it is bad)."""
+    raw = getattr(top, "monitors", {})
+    if not isinstance(raw, dict):
+        probs.append(Problem("[monitors]", f"must be a table, got {fmt(raw)}",
+                             "write [monitors] with keys such as energy = 0.01"))
+        return Monitors()
+    settings, bad = normalize_monitors(raw)
+    for msg in bad:
+        probs.append(Problem("[monitors]", msg, "e.g. [monitors] elastic_rotation = 0.5, "
+                             "strain = \"family\", stress = 250e6, energy = false"))
+    return Monitors() if bad else Monitors(**settings)
+
+
 def _validate(data: dict, text: str, label: str, out: _Loaded):
     probs = out.problems
     top, broken = _top_level(data, label, probs)
     items, names, items_broken = _items(top, text, probs)
     out.analyses = _analyses(top, probs)
+    out.monitors = _monitors(top, probs)
     if broken or items_broken:
         # checks still possible: the values of the items that were read, and names that are
         # referenced but never defined
@@ -256,3 +280,12 @@ def load_model(path, text: str | None = None):
         raise ModelError(res.problems)
     res.mechanism.source_sha256 = res.sha256   # provenance for results
     return res.mechanism, res.analyses
+
+
+def load_monitors(path, text: str | None = None) -> Monitors:
+    """The [monitors] table of a model file as `Monitors` (the defaults where the file has
+    none). Raises ModelError listing every problem of the file."""
+    res = _parse(path, text)
+    if res.problems:
+        raise ModelError(res.problems)
+    return res.monitors

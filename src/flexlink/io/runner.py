@@ -1,12 +1,14 @@
 """Running the analyses of a model file (what `flexlink run` does), with a rich progress bar.
 
 Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option);
-3 = an analysis failed (the partial results of a transient run are still written).
+3 = an analysis failed (the partial results of a transient run are still written), or, with
+strict, a transient run has validity warnings (`flexlink.results.monitors`; results written).
 """
 from __future__ import annotations
 
 import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -22,8 +24,9 @@ def print_problems(console, path, problems) -> None:
         console.print(f"      fix: {p.fix}", style="dim", markup=False)
 
 
-def load_checked(console, path):
-    """(mechanism, analyses, sha256) or None after printing every problem."""
+def parse_checked(console, path):
+    """The parsed model file (mechanism, analyses, sha256, monitors as attributes) or None
+    after printing every problem."""
     from .model_file import _parse
 
     try:
@@ -35,10 +38,16 @@ def load_checked(console, path):
     if res.problems:
         print_problems(console, path, res.problems)
         return None
-    return res.mechanism, res.analyses, res.sha256
+    return res
 
 
-def _progress_runner(console, model, a, t_end, integ, quiet):
+def load_checked(console, path):
+    """(mechanism, analyses, sha256) or None after printing every problem."""
+    res = parse_checked(console, path)
+    return None if res is None else (res.mechanism, res.analyses, res.sha256)
+
+
+def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
     from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn)
 
     from ..analyses.simulate import simulate
@@ -47,7 +56,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet):
     chunks = max(1, min(50, n_steps // max(a.save_every, 1) // 10))
     if quiet:
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=1, raise_on_failure=False)
+                        chunks=1, raise_on_failure=False, monitors=monitors)
     t_start = time.perf_counter()
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                   TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
@@ -62,7 +71,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet):
                         description="simulating")
 
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=chunks, progress=cb, raise_on_failure=False)
+                        chunks=chunks, progress=cb, raise_on_failure=False, monitors=monitors)
 
 
 def _summary_transient(console, sol, ds, wall):
@@ -94,6 +103,23 @@ def _summary_transient(console, sol, ds, wall):
             console.print(f"  {lt.name} peak |fibre stress|: {env.attrs['peak']:.4e} Pa at "
                           f"x = {env.attrs['peak_x']:.4g} m, t = {env.attrs['peak_time']:.4g} s",
                           markup=False)
+
+
+def print_validity(console, sol) -> None:
+    """Print the energy balance figures and every validity warning of a transient run."""
+    bal = sol.energy_balance
+    if bal is not None and bal.scale > 0:
+        text = (f"  energy balance: scale {bal.scale:.4g} J, unexplained "
+                f"{100 * bal.unexplained:.2g} %")
+        if bal.numerically_damped:
+            text += f", numerical dissipation {100 * bal.numerical_dissipation:.2g} %"
+        if bal.quadrature > 1e-3:
+            text += (f" (±{100 * bal.quadrature:.2g} %: the saved states resolve the work of "
+                     "the drives and loads only so far; save_every = 1 sharpens the check)")
+        console.print(text, markup=False)
+    for w in sol.warnings:
+        console.print(f"  WARNING ({w.check}): {w.message}", style="bold yellow", markup=False)
+        console.print(f"      what to do: {w.remedy}", style="yellow", markup=False)
 
 
 def _tips_static(console, st, ds):
@@ -134,11 +160,13 @@ def _out_path(out: Path, key: str, first: bool) -> Path:
     return out if first else out.with_name(f"{out.stem}_{key}{out.suffix or '.nc'}")
 
 
-def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int:
-    """Run the analyses of a model file; returns the exit code."""
+def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
+             strict=False) -> int:
+    """Run the analyses of a model file; returns the exit code (strict: a transient run with
+    validity warnings fails with EXIT_FAILED, its results still written)."""
     from ..analyses.modes import modes
     from ..analyses.static import solve_static
-    from ..errors import FlexlinkError, SimulationError
+    from ..errors import FlexlinkError, FlexlinkValidityWarning, SimulationError
     from ..integrators.generalized_alpha import GeneralizedAlpha
     from ..results.dataset import to_dataset
     from .netcdf import write_results
@@ -148,10 +176,10 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
         console.print(f"error: --t-end must be a number > 0 [s], got {t_end}", style="red",
                       markup=False)
         return EXIT_INPUT
-    loaded = load_checked(console, path)
+    loaded = parse_checked(console, path)
     if loaded is None:
         return EXIT_INPUT
-    mech, analyses, sha = loaded
+    mech, analyses, sha = loaded.mechanism, loaded.analyses, loaded.sha256
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
     if not analyses:
@@ -175,12 +203,21 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
                                   style="red", markup=False)
                     return EXIT_INPUT
                 integ = GeneralizedAlpha(rho_inf=a.rho_inf)
-                sol = _progress_runner(console, model, a, te, integ, quiet)
+                with warnings.catch_warnings():     # the summary prints them
+                    warnings.simplefilter("ignore", FlexlinkValidityWarning)
+                    sol = _progress_runner(console, model, a, te, integ, quiet,
+                                           loaded.monitors)
                 wall = time.perf_counter() - t0
                 ds = to_dataset(sol, mech, model_file=path, model_sha256=sha,
                                 model_toml=_toml(mech), analysis=key)
                 ds.attrs["t_end"] = te
                 _summary_transient(console, sol, ds, wall)
+                print_validity(console, sol)
+                if strict and sol.warnings:
+                    console.print(f"  FAILED (--strict): {len(sol.warnings)} validity "
+                                  "warning(s); the results are written", style="bold red",
+                                  markup=False)
+                    code = EXIT_FAILED
                 if sol.failure is not None:
                     console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)
                     code = EXIT_FAILED

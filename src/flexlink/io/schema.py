@@ -84,6 +84,7 @@ class FileS(_S):
     joint_load: list[dict] = []
     point_load: list[dict] = []
     analysis: Union[dict, list[dict]] = []
+    monitors: dict = {}
 
 
 #: file section → spec class ("joint": any registered joint type, by its `type` tag)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..elements.rigid import body_gravity_potential, body_kinetic_energy
 from ..model.model import Model
-from .kinematics import body_motion, element_states
+from .kinematics import body_velocity, element_states
 from .residual import rigid_pose_index
 
 
@@ -17,7 +17,7 @@ def energies(model: Model, q, qd):
     top, prm = model.top, model.p
     kin = strain = grav = jnp.asarray(0.0)
     zero = jnp.zeros_like(q)
-    motion = body_motion(model, q, qd, zero)
+    motion = body_velocity(model, q, qd)
     g, form = prm.gravity, top.formulation
     for f, ft in enumerate(top.families):
         fam = ft.kernel

@@ -117,6 +117,15 @@ def body_motion(model: Model, q, qd, qdd) -> Motion:
     return Motion(f, tw, twr)
 
 
+def body_velocity(model: Model, q, qd) -> Motion:
+    """Frames and twists of all bodies by one jvp of `body_frames` (twist rates left zero:
+    for what needs only velocities, such as the kinetic energy)."""
+    f, fd = jax.jvp(lambda x: body_frames(model, x), (q,), (qd,))
+    w = vee(fd.R @ jnp.swapaxes(f.R, -1, -2))
+    tw = jnp.concatenate([fd.p, w], axis=-1)
+    return Motion(f, tw, jnp.zeros_like(tw))
+
+
 def rotation_variation(frame0: Frame, frame: Frame):
     """vee(R R0ᵀ) (n_b, r): its derivative at R = R0 is the rotation variation δφ of the
     frames (δR = hat(δφ) R0)."""

@@ -106,6 +106,8 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
                                         "use a non-negative damping coefficient"))
         if link.GA is not None:
             _positive(problems, link.name, "GA", link.GA, "N")
+        if link.yield_strength is not None:
+            _positive(problems, link.name, "yield_strength", link.yield_strength, "Pa")
     for it in mech.items:
         for law in (getattr(it, "drive", None), getattr(it, "law", None),
                     getattr(it, "target", None)):

@@ -15,11 +15,15 @@ Variables (every one has ``units`` and ``long_name``):
   and, with stresses, the section forces of `flexlink.results.stresses`;
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
 - ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
+
+Attributes: provenance (versions, model file and its hash, integrator settings), and the
+validity monitors' ``warnings`` (a JSON list) and ``energy_balance`` (JSON figures).
 """
 from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import json
 from pathlib import Path
 
 import equinox as eqx
@@ -78,6 +82,18 @@ def _rigid_points(mechanism, model, poses):
         x = pose[:, None, 0] + c[:, None] * pts[None, :, 0] - s[:, None] * pts[None, :, 1]
         y = pose[:, None, 1] + s[:, None] * pts[None, :, 0] + c[:, None] * pts[None, :, 1]
         out[b.name] = (names, np.stack([x, y], axis=-1))
+    return out
+
+
+def validity_attrs(sol) -> dict:
+    """The validity monitors' findings as results-file attributes: ``warnings`` (a JSON list
+    of the `ValidityWarning` fields; "[]" when none) and, when evaluated, ``energy_balance``
+    (JSON of `EnergyBalance.summary`)."""
+    found = getattr(sol, "warnings", None) or []
+    out = {"warnings": json.dumps([w.as_dict() for w in found])}
+    bal = getattr(sol, "energy_balance", None)
+    if bal is not None:
+        out["energy_balance"] = json.dumps(bal.summary())
     return out
 
 
@@ -233,5 +249,6 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         attrs["model_file_sha256"] = model_sha256
     if model_toml:
         attrs["model_toml"] = model_toml
+    attrs.update(validity_attrs(sol))
     ds.attrs.update(attrs)
     return ds

@@ -25,7 +25,10 @@ class Solution:
         t (n_s,) [s]; q, qd, qdd (n_s, n_full): full coordinates, speeds, accelerations;
         lam (n_s, n_c): constraint multipliers; newton_iterations (n_s − 1,) per saved block;
         steps: steps taken; dt [s]; code: 0 = completed; failure: the SimulationError if not;
-        retried (n_s − 1,): steps per saved block that completed only in sub-steps.
+        retried (n_s − 1,): steps per saved block that completed only in sub-steps;
+        warnings: the `ValidityWarning`s of the validity monitors (`flexlink.results.monitors`;
+        empty: every check passed or none ran); energy_balance: the run's `EnergyBalance`
+        (None when not evaluated).
     """
 
     model: Model
@@ -42,6 +45,8 @@ class Solution:
     failure: Exception | None = None
     extra: dict = field(default_factory=dict)
     retried: np.ndarray | None = None
+    warnings: list = field(default_factory=list)
+    energy_balance: Any = None
 
     def truncated(self, n: int) -> "Solution":
         """The first n saved states."""

@@ -26,7 +26,8 @@ class LinkStresses:
     """Section results of one link over time (n_s saved times, n_e elements, n_e + 1
     stations). element: {name: (n_s, n_e)}; ends: {name: (n_s, n_e, 2)}; units, long_names:
     {name: text}; x_nodes (n_e + 1,) undeformed station positions [m]; x_mid (n_e,) element
-    midpoints [m]; section: {'A', 'I', 'c'} used for fibre stresses (None if unknown)."""
+    midpoints [m]; section: {'A', 'I', 'c'} used for fibre stresses and the material's
+    'yield_strength' [Pa] (None if unknown)."""
 
     link: str
     x_nodes: np.ndarray
@@ -148,7 +149,8 @@ def link_stresses(model, q_hist, mechanism=None) -> dict[str, LinkStresses]:
                 else:
                     ends[name] = v
             sec = {k: float(np.ravel(np.asarray(getattr(data, k))[lt.elem0])[0])
-                   for k in ("A", "I", "c") if hasattr(data, k)}
+                   for k in ("A", "I", "c", "yield_strength")
+                   if getattr(data, k, None) is not None}
             sec = {k: (None if not np.isfinite(v) else v) for k, v in sec.items()}
             out[lt.name] = LinkStresses(lt.name, x_st, 0.5 * (x_st[1:] + x_st[:-1]), element,
                                         ends, {k: m[1] for k, m in meta.items()},
