@@ -303,7 +303,8 @@ def energy_warnings(sol, bal: EnergyBalance, monitors: Monitors) -> list[Validit
             f"{bal.rho_inf:g}) removed {-rem[it]:.3g} J ({100 * bal.numerical_dissipation:.3g} "
             f"% of the energy scale {bal.scale:.3g} J) by t = {bal.t[it]:.4g} s (limit "
             f"{100 * lim:.3g} %)",
-            f"reduce {dt} or raise rho_inf toward 1: the damped motion is physical motion"))
+            f"reduce {dt} or raise rho_inf toward 1: numerical damping is meant for the "
+            "unresolved high frequencies, here it takes energy from the resolved motion"))
     return out
 
 
