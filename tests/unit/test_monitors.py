@@ -120,6 +120,10 @@ def test_energy_balance_is_second_order_and_counts_damping_and_loads():
         err[dt] = bal.error
     print("rigid pendulum with loads, rho_inf = 1: balance error", err)
     assert err[0.01] < 2e-3 and 3.0 < err[0.02] / err[0.01] < 5.0   # O(h²)
+    # the loads' work between saved states is unknown with save_every > 1: not judged
+    sol = fl.simulate(model, 2.0, 0.01, integrator=RHO1, save_every=2,
+                      monitors=Monitors(energy=1e-9))
+    assert not sol.energy_balance.resolved and not sol.warnings
 
 
 def test_rayleigh_damping_is_in_the_balance():
@@ -214,14 +218,15 @@ def test_flexlink_run_reports_warnings_and_strict_fails(soft, tmp_path):
     pytest.param("four_bar", 0.02, marks=pytest.mark.slow),
     pytest.param("pd_arm", 0.5, marks=pytest.mark.slow)])
 def test_shipped_examples_are_silent(name, t_end):
+    """Every step saved, so that the energy balance is judged too."""
     mech, analyses = load_model(EXAMPLES / f"{name}.toml")
     a = next(iter(analyses.values()))
     with warnings.catch_warnings():
         warnings.simplefilter("error", fl.FlexlinkValidityWarning)
-        sol = fl.simulate(mech.compile(a.formulation), t_end, a.dt, save_every=a.save_every,
+        sol = fl.simulate(mech.compile(a.formulation), t_end, a.dt, save_every=1,
                           integrator=fl.GeneralizedAlpha(rho_inf=a.rho_inf))
     print(name, sol.energy_balance.summary())
-    assert sol.warnings == []
+    assert sol.warnings == [] and sol.energy_balance.resolved
 
 
 @pytest.mark.slow

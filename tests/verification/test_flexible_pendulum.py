@@ -26,6 +26,12 @@ def test_lowest_tip_point_with_the_large_rotation_beam(corot16):
     y = np.asarray(rec["series"]["tip_y"])
     assert y[np.argmin(np.abs(t - 0.1))] == pytest.approx(
         CASE["closed_form"]["free_fall_tip_y_at_0p1s"], abs=1e-3)
+    # validity monitors: elastic rotations of radians are in the large-rotation beam's range;
+    # the root reaches a Green-Lagrange strain of 0.35 (30 % stretch) at t = 0.6 s, beyond the
+    # moderate strains (20 %) of a law linear in that strain: the strain monitor says so
+    warned = rec["validity_warnings"]
+    assert not [w for w in warned if "elastic rotation" in w]
+    assert [w for w in warned if "axial strain 0.35" in w], warned
 
 
 @pytest.mark.slow

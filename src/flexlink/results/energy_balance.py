@@ -18,9 +18,14 @@ error, O(h²), and should stay small; at ρ∞ < 1 the generalized-α method dam
 frequencies on purpose, and an energy loss is its numerical dissipation, not an error; energy
 *gained* is never explained. Everything is relative to the energy scale max_t (T + U).
 
+The work integrals are exact to the quadrature only where every step is saved: with
+save_every > 1, power oscillations faster than the saving (e.g. a coupler's axial vibration
+in a drive torque) alias, which no estimate from the saved states can detect; a balance with
+work terms is then reported but not judged (`EnergyBalance.resolved`). Without drives, loads
+and damping the balance E(t) − E(0) needs no quadrature and is judged at any save_every.
+
 Not in the balance: the work of the loop-closing constraint forces (λᵀΓq̇, zero for ideal
-joints; a drift of the velocity constraints shows up in the remainder) and the quadrature
-error of the work integrals between saved states (save_every > 1 on fast power oscillations).
+joints; a drift of the velocity constraints shows up in the remainder).
 """
 from __future__ import annotations
 
@@ -45,9 +50,11 @@ class EnergyBalance:
     since t0); dissipation (Rayleigh damping, since t0); remainder (module doc); scale: max of
     kinetic + strain over the run [J]; rho_inf: the integrator's ρ∞ (None: not known);
     quadrature: an estimate of the error of the work integrals between the saved states,
-    relative to the scale (the largest difference between the trapezoidal sums over every
-    saved state and over every second one; large where the saved states do not resolve the
-    power of the drives and loads).
+    relative to the scale (`quadrature_uncertainty`; large where the saved states do not
+    resolve the power of the drives and loads); resolved: False where drives, loads or damping
+    do work and not every step was saved (save_every > 1): what the power does between saved
+    states is then unknown (oscillations faster than the saving alias), and the balance is
+    reported but not judged.
     """
 
     t: np.ndarray
@@ -61,6 +68,7 @@ class EnergyBalance:
     scale: float
     rho_inf: float | None = None
     quadrature: float = 0.0
+    resolved: bool = True
 
     @property
     def numerically_damped(self) -> bool:
@@ -99,7 +107,7 @@ class EnergyBalance:
         """The figures of the balance as plain numbers (for results files and reports):
         scale [J], relative error, created, numerical dissipation, unexplained [-], and the
         final work and dissipation terms [J]."""
-        return {"scale_J": float(self.scale), "rho_inf": self.rho_inf,
+        return {"scale_J": float(self.scale), "rho_inf": self.rho_inf, "resolved": self.resolved,
                 "error": self.error, "created": self.created, "quadrature": self.quadrature,
                 "numerical_dissipation": self.numerical_dissipation,
                 "unexplained": self.unexplained,
@@ -167,11 +175,19 @@ def _cumulative(t, p):
     return np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
 
 
-def _quadrature_uncertainty(t, p) -> float:
-    """max over time of |∫p dt over every saved state − ∫p dt over every second one| [J]."""
+def quadrature_uncertainty(t, p) -> float:
+    """An estimate [J] of the error of the trapezoidal ∫ p dt over the saved times t: the
+    larger of (a) the largest difference between the sums over every saved state and over
+    every second one and (b) Σ |Δ²p| Δt / 12, the trapezoid's error term (Δt³/12) |p''| with
+    p'' from second differences and no cancellation between intervals — both O(Δt²) where the
+    samples resolve p; (b) stays of the size of p's unresolved oscillations (aliasing) where
+    they do not."""
     if t.size < 3:
         return 0.0
-    return float(np.max(np.abs(_cumulative(t[::2], p[::2]) - _cumulative(t, p)[::2])))
+    halves = float(np.max(np.abs(_cumulative(t[::2], p[::2]) - _cumulative(t, p)[::2])))
+    d2 = np.abs(p[2:] - 2.0 * p[1:-1] + p[:-2])
+    curvature = float(np.sum(d2 * 0.5 * (t[2:] - t[:-2]))) / 12.0
+    return max(halves, curvature)
 
 
 def energy_balance(sol) -> EnergyBalance:
@@ -193,7 +209,10 @@ def energy_balance(sol) -> EnergyBalance:
     rem = e - e[0] - w_drives - w_loads + diss
     rho = getattr(sol.integrator, "rho_inf", None)
     scale = float(np.max(kin + strain)) if kin.size else 0.0
-    quad = _quadrature_uncertainty(tt, p_drives + p_loads - p_damp)
+    power = p_drives + p_loads - p_damp
+    quad = quadrature_uncertainty(tt, power)
+    every_step = tt.size < 2 or float(np.max(np.diff(tt))) < 1.5 * float(sol.dt)
     return EnergyBalance(tt, kin, strain, grav, w_drives, w_loads, diss, rem, scale,
                          None if rho is None else float(rho),
-                         quad / scale if scale > 0 else 0.0)
+                         quad / scale if scale > 0 else 0.0,
+                         every_step or not np.any(power != 0.0))

@@ -24,7 +24,8 @@ Checks (`Monitors` sets their thresholds; None switches one off):
   (`flexlink.results.energy_balance`): energy not explained by the work of drives and loads,
   the Rayleigh dissipation and (at ρ∞ < 1) the numerical dissipation, and the numerical
   dissipation itself, relative to the energy scale, beyond the quadrature uncertainty of the
-  work integrals between saved states.
+  work integrals (judged only where every step is saved or nothing does work: see
+  `EnergyBalance.resolved`).
 """
 from __future__ import annotations
 
@@ -274,9 +275,10 @@ def stress_warnings(sol, limit, stresses) -> list[ValidityWarning]:
 
 def energy_warnings(sol, bal: EnergyBalance, monitors: Monitors) -> list[ValidityWarning]:
     """`energy` and `numerical_dissipation` findings of an `EnergyBalance`: a share of the
-    energy scale beyond its threshold plus the quadrature uncertainty of the work terms."""
+    energy scale beyond its threshold plus the quadrature uncertainty of the work terms
+    (none where the balance is not `resolved`)."""
     out = []
-    if bal.scale <= 0 or bal.t.size < 2:
+    if bal.scale <= 0 or bal.t.size < 2 or not bal.resolved:
         return out
     name = sol.model.top.name
     dt = f"dt (now {sol.dt:g} s)"
