@@ -13,7 +13,8 @@ from typer.testing import CliRunner
 
 import flexlink as fl
 from flexlink.cli import app
-from flexlink.io.model_file import TransientS, check_model, dumps_model, load_model
+from flexlink.io.model_file import (TransientS, check_model, dumps_model, load_model,
+                                   load_monitors)
 from flexlink.io.netcdf import load_results
 from flexlink.library import pendulum
 from flexlink.library.four_bar import four_bar
@@ -178,6 +179,11 @@ def test_monitor_settings_are_validated_with_clear_messages():
     text = dumps_model(soft_pendulum()) + '\n[monitors]\nstress = "yes"\nenergy = false\n'
     p, = check_model("m.toml", text)
     assert p.item == "[monitors]" and 'stress must be a number > 0 [Pa], "yield"' in p.message
+    mon = Monitors(elastic_rotation=0.5, energy=None, stress=2e8)
+    text = dumps_model(soft_pendulum(), monitors=mon)
+    assert "[monitors]" in text and "energy = false" in text
+    assert load_monitors("m.toml", text) == mon
+    assert load_monitors("m.toml", dumps_model(soft_pendulum())) == Monitors()
 
 
 # --- reporting: results file, summary, --strict ----------------------------------------------------
@@ -233,9 +239,14 @@ def test_shipped_examples_are_silent(name, t_end):
 def test_four_bar_driven_far_too_fast_warns():
     """The report of issue 11: the four-bar at 400 rad/s (2.3 GPa in an aluminium coupler)
     and at 1000 rad/s (the coupler folds) completed without a word."""
-    mech = four_bar(elastic_coupler=True, crank_speed=400.0).replace("coupler",
-                                                                     yield_strength=2.7e8)
-    sol = fl.simulate(mech.compile(), 0.01, 1e-5, save_every=10, raise_on_failure=False)
-    checks = {w.check for w in sol.warnings}
-    print([str(w) for w in sol.warnings])
-    assert "stress" in checks
+    found = {}
+    for speed in (400.0, 1000.0):
+        mech = four_bar(elastic_coupler=True, crank_speed=speed).replace(
+            "coupler", yield_strength=2.7e8)                # aluminium 6061-T6
+        with pytest.warns(fl.FlexlinkValidityWarning):
+            sol = fl.simulate(mech.compile(), 0.01, 1e-5, save_every=10)
+        found[speed] = {w.check: w for w in sol.warnings}
+        print(speed, [str(w) for w in sol.warnings])
+    assert set(found[400.0]) == {"stress"} and found[400.0]["stress"].value > 5e8
+    assert {"elastic_rotation", "stress"} <= set(found[1000.0])
+    assert found[1000.0]["elastic_rotation"].value > 1.0

@@ -83,8 +83,16 @@ def mechanism_tables(mech: Mechanism) -> dict[str, list[dict]]:
     return out
 
 
-def dumps_model(mech: Mechanism, analyses=None) -> str:
-    """The TOML text of a mechanism (and analyses: a dict name → settings, or a list)."""
+def monitors_table(monitors) -> dict:
+    """The [monitors] table of `Monitors` settings: the keys that differ from the defaults,
+    a switched-off check as false."""
+    d = monitors.model_dump(exclude_defaults=True)
+    return {k: (False if v is None else v) for k, v in d.items()}
+
+
+def dumps_model(mech: Mechanism, analyses=None, monitors=None) -> str:
+    """The TOML text of a mechanism (and analyses: a dict name → settings, or a list; and the
+    validity monitors' `Monitors` settings, written where they differ from the defaults)."""
     doc = {"schema_version": SCHEMA_VERSION, "name": mech.name,
            "gravity": [float(g) for g in mech.gravity]}
     doc.update({s: rows for s, rows in mechanism_tables(mech).items() if rows})
@@ -98,16 +106,18 @@ def dumps_model(mech: Mechanism, analyses=None) -> str:
                 d["name"] = key
             rows.append(_plain({"type": d.pop("type"), **d}))
         doc["analysis"] = rows
+    if monitors is not None and monitors_table(monitors):
+        doc["monitors"] = monitors_table(monitors)
     return "# flexlink model file (SI units)\n" + tomli_w.dumps(doc)
 
 
-def save_model(mechanism: Mechanism, path, analyses=None) -> None:
-    """Write `mechanism` (and optional analyses) as a model file; `load_model` reads it back
-    to the same items.
+def save_model(mechanism: Mechanism, path, analyses=None, monitors=None) -> None:
+    """Write `mechanism` (and optional analyses and `Monitors` settings) as a model file;
+    `load_model` reads it back to the same items (`load_monitors` to the same settings).
 
     Raises:
         ValueError naming the item if it holds a Python callable (drives.Prescribed,
         JointLoad.fn, PointLoad.fn), which a file cannot hold.
     """
-    text = dumps_model(mechanism, analyses)
+    text = dumps_model(mechanism, analyses, monitors)
     atomic_write_bytes(Path(path), text.encode("utf-8"))
