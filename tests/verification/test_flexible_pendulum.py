@@ -57,6 +57,9 @@ def test_tip_path_converges_with_the_mesh_and_beats_the_moderate_rotation_beam()
     # the moderate-rotation beam misses the tip path by more than the tolerance
     assert max(mod["tip_x_max_abs_error"], mod["tip_y_max_abs_error"]) > \
         REF["tolerance_absolute"]
+    # ... and says so: its elastic rotations leave its range (1.29 rad at 16 elements)
+    assert [w for w in mod["validity_warnings"] if "elastic rotation" in w
+            and "beam = 'moderate_rotation' (0.3 rad)" in w], mod["validity_warnings"]
 
 
 @pytest.mark.slow

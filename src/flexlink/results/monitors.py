@@ -315,13 +315,19 @@ def check_validity(sol, monitors: Monitors | None = None) -> Validity:
 
     Args:
         sol: the solution (its saved states; a failed run's states up to the failure).
-        monitors: the thresholds (default `Monitors()`); None: no checks.
+        monitors: the thresholds, `Monitors` or a dict of its settings (default
+            `Monitors()`); None: no checks.
     Returns:
         `Validity(warnings, energy_balance)`: the `ValidityWarning`s (none: every check
         passed) and the `EnergyBalance` (None when the energy checks are off).
     """
     if monitors is None:
         return Validity([], None)
+    if isinstance(monitors, dict):
+        monitors = Monitors(**monitors)
+    if not isinstance(monitors, Monitors):
+        raise TypeError(f"monitors must be flexlink.Monitors(...), a dict of its settings or "
+                        f"None (no checks), got {monitors!r}")
     model, found = sol.model, []
     if not model.top.links:
         stresses = {}
