@@ -2,7 +2,8 @@
 
 Exit codes: 0 = every analysis done; 2 = bad input (the model file has problems, a bad option,
 a loop of rigid bodies that cannot close); 3 = an analysis failed (the partial results of a
-transient run are still written). The loops are checked before anything runs
+transient run are still written), or, with strict, a transient run has validity warnings
+(`flexlink.results.monitors`; results written). The loops are checked before anything runs
 (`check_loops`); the warnings of that check (a loop that elastic links must deform to close)
 are printed and stored in the results as the attribute ``loop_closure_warnings``.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +27,9 @@ def print_problems(console, path, problems) -> None:
         console.print(f"      fix: {p.fix}", style="dim", markup=False)
 
 
-def load_checked(console, path):
-    """(mechanism, analyses, sha256) or None after printing every problem."""
+def parse_checked(console, path):
+    """The parsed model file (mechanism, analyses, sha256, monitors as attributes) or None
+    after printing every problem."""
     from .model_file import _parse
 
     try:
@@ -38,7 +41,13 @@ def load_checked(console, path):
     if res.problems:
         print_problems(console, path, res.problems)
         return None
-    return res.mechanism, res.analyses, res.sha256
+    return res
+
+
+def load_checked(console, path):
+    """(mechanism, analyses, sha256) or None after printing every problem."""
+    res = parse_checked(console, path)
+    return None if res is None else (res.mechanism, res.analyses, res.sha256)
 
 
 def horizon(analyses, t_end=None) -> float | None:
@@ -92,7 +101,7 @@ def print_assembly(console, sol) -> None:
                           f"{driven}", markup=False)
 
 
-def _progress_runner(console, model, a, t_end, integ, quiet):
+def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
     from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn)
 
     from ..analyses.simulate import simulate
@@ -101,7 +110,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet):
     chunks = max(1, min(50, n_steps // max(a.save_every, 1) // 10))
     if quiet:
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=1, raise_on_failure=False)
+                        chunks=1, raise_on_failure=False, monitors=monitors)
     t_start = time.perf_counter()
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                   TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
@@ -116,7 +125,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet):
                         description="simulating")
 
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=chunks, progress=cb, raise_on_failure=False)
+                        chunks=chunks, progress=cb, raise_on_failure=False, monitors=monitors)
 
 
 def _summary_transient(console, sol, ds, wall):
@@ -148,6 +157,25 @@ def _summary_transient(console, sol, ds, wall):
             console.print(f"  {lt.name} peak |fibre stress|: {env.attrs['peak']:.4e} Pa at "
                           f"x = {env.attrs['peak_x']:.4g} m, t = {env.attrs['peak_time']:.4g} s",
                           markup=False)
+
+
+def print_validity(console, sol) -> None:
+    """Print the energy balance figures and every validity warning of a transient run."""
+    bal = sol.energy_balance
+    if bal is not None and bal.scale > 0 and not bal.resolved:
+        console.print("  energy balance: not checked (drives, loads or damping do work between "
+                      "the saved states; save_every = 1 checks it)", markup=False)
+    elif bal is not None and bal.scale > 0:
+        text = (f"  energy balance: scale {bal.scale:.4g} J, unexplained "
+                f"{100 * bal.unexplained:.2g} %")
+        if bal.numerically_damped:
+            text += f", numerical dissipation {100 * bal.numerical_dissipation:.2g} %"
+        if bal.quadrature > 1e-3:
+            text += f" (quadrature of the work terms: ±{100 * bal.quadrature:.2g} %)"
+        console.print(text, markup=False)
+    for w in sol.warnings:
+        console.print(f"  WARNING ({w.check}): {w.message}", style="bold yellow", markup=False)
+        console.print(f"      what to do: {w.remedy}", style="yellow", markup=False)
 
 
 def _tips_static(console, st, ds):
@@ -188,11 +216,13 @@ def _out_path(out: Path, key: str, first: bool) -> Path:
     return out if first else out.with_name(f"{out.stem}_{key}{out.suffix or '.nc'}")
 
 
-def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int:
-    """Run the analyses of a model file; returns the exit code."""
+def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
+             strict=False) -> int:
+    """Run the analyses of a model file; returns the exit code (strict: a transient run with
+    validity warnings fails with EXIT_FAILED, its results still written)."""
     from ..analyses.modes import modes
     from ..analyses.static import solve_static
-    from ..errors import FlexlinkError, SimulationError
+    from ..errors import FlexlinkError, FlexlinkValidityWarning, SimulationError
     from ..integrators.generalized_alpha import GeneralizedAlpha
     from ..results.dataset import to_dataset
     from .netcdf import write_results
@@ -202,10 +232,10 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
         console.print(f"error: --t-end must be a number > 0 [s], got {t_end}", style="red",
                       markup=False)
         return EXIT_INPUT
-    loaded = load_checked(console, path)
+    loaded = parse_checked(console, path)
     if loaded is None:
         return EXIT_INPUT
-    mech, analyses, sha = loaded
+    mech, analyses, sha = loaded.mechanism, loaded.analyses, loaded.sha256
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
     closure = check_loops(console, path, mech, analyses, t_end) if analyses else None
@@ -232,7 +262,10 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
                                   style="red", markup=False)
                     return EXIT_INPUT
                 integ = GeneralizedAlpha(rho_inf=a.rho_inf)
-                sol = _progress_runner(console, model, a, te, integ, quiet)
+                with warnings.catch_warnings():     # the summary prints them
+                    warnings.simplefilter("ignore", FlexlinkValidityWarning)
+                    sol = _progress_runner(console, model, a, te, integ, quiet,
+                                           loaded.monitors)
                 wall = time.perf_counter() - t0
                 ds = to_dataset(sol, mech, model_file=path, model_sha256=sha,
                                 model_toml=_toml(mech), analysis=key)
@@ -240,6 +273,12 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False) -> int
                 if model.top.n_constraints:
                     print_assembly(console, sol)
                 _summary_transient(console, sol, ds, wall)
+                print_validity(console, sol)
+                if strict and sol.warnings:
+                    console.print(f"  FAILED (--strict): {len(sol.warnings)} validity "
+                                  "warning(s); the results are written", style="bold red",
+                                  markup=False)
+                    code = EXIT_FAILED
                 if sol.failure is not None:
                     console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)
                     code = EXIT_FAILED

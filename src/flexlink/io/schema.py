@@ -88,6 +88,7 @@ class FileS(_S):
     actuator: list[dict] = []
     bushing: list[dict] = []
     analysis: Union[dict, list[dict]] = []
+    monitors: dict = {}
 
 
 #: file section → spec class ("joint": any registered joint type, by its `type` tag)

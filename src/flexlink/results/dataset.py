@@ -20,11 +20,15 @@ Attributes of a transient result also hold its initial (assembled) state: for ev
 variable above, ``initial_<joint>_angle`` / ``initial_<joint>_position`` and
 ``initial_<joint>_speed`` (the value at the first time, in that variable's units: rad, m,
 rad/s, m/s).
+
+Attributes: provenance (versions, model file and its hash, integrator settings), and the
+validity monitors' ``warnings`` (a JSON list) and ``energy_balance`` (JSON figures).
 """
 from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import json
 from pathlib import Path
 
 import equinox as eqx
@@ -83,6 +87,18 @@ def _rigid_points(mechanism, model, poses):
         x = pose[:, None, 0] + c[:, None] * pts[None, :, 0] - s[:, None] * pts[None, :, 1]
         y = pose[:, None, 1] + s[:, None] * pts[None, :, 0] + c[:, None] * pts[None, :, 1]
         out[b.name] = (names, np.stack([x, y], axis=-1))
+    return out
+
+
+def validity_attrs(sol) -> dict:
+    """The validity monitors' findings as results-file attributes: ``warnings`` (a JSON list
+    of the `ValidityWarning` fields; "[]" when none) and, when evaluated, ``energy_balance``
+    (JSON of `EnergyBalance.summary`)."""
+    found = getattr(sol, "warnings", None) or []
+    out = {"warnings": json.dumps([w.as_dict() for w in found])}
+    bal = getattr(sol, "energy_balance", None)
+    if bal is not None:
+        out["energy_balance"] = json.dumps(bal.summary())
     return out
 
 
@@ -244,5 +260,6 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         attrs["model_file_sha256"] = model_sha256
     if model_toml:
         attrs["model_toml"] = model_toml
+    attrs.update(validity_attrs(sol))
     ds.attrs.update(attrs)
     return ds
