@@ -39,6 +39,27 @@ def test_full_newton_converges_quadratically():
     assert int(res.iterations) <= 7
 
 
+@pytest.mark.parametrize("theta", [0.5, 0.9, 0.99])
+def test_modified_newton_stops_on_the_error_bound_not_on_a_small_increment(theta):
+    """A stale matrix that contracts by θ per iteration: x* = 1, matrix 1/(1 − θ) of the true
+    slope. The increments fall below the tolerance long before the iterate is within it (the
+    error is θ/(1 − θ) times the increment); the stop must bound the true error."""
+    tol = 1e-9
+
+    def f(x):
+        return x - 1.0
+
+    stale = lu_factor(jnp.array([[1.0 / (1.0 - theta)]]))
+    res = newton(f, lambda x: stale, lu_solve, jnp.array([0.0]), test=Tolerance(tol, 0.0, 1),
+                 max_iter=5000, modified=True, contraction=1.0, matrix=stale, fresh=False)
+    assert res.code == Code.OK
+    assert abs(float(res.x[0]) - 1.0) <= tol
+    # and it does not iterate much past that: the error bound is tight for a linear rate
+    assert abs(float(res.x[0]) - 1.0) > theta**3 * tol
+    # (the increments near the end are ~1e-11: the rate estimate carries their round-off)
+    assert float(res.rate) == pytest.approx(theta / (1 - theta), rel=1e-4)
+
+
 def test_modified_newton_keeps_the_matrix_while_it_contracts():
     calls = []
 
@@ -101,7 +122,7 @@ def test_least_squares_steps_give_the_minimum_norm_correction():
 
 
 def _kicked_cantilever():
-    """A cantilever whose tip load rises to 40 N within one step: with 3 full-Newton iterations
+    """A cantilever whose tip load rises to 40 N within one step: with 2 full-Newton iterations
     at a tight tolerance the steps after the load step only complete in sub-steps."""
     def kick(t):
         return jnp.array([0.0, -40.0]) * jnp.clip((t - 0.01) / 1e-3, 0.0, 1.0)
@@ -114,7 +135,7 @@ def _kicked_cantilever():
     return m
 
 
-RETRY = fl.GeneralizedAlpha(atol=1e-14, rtol=1e-13, max_iter=3, modified=False)
+RETRY = fl.GeneralizedAlpha(atol=1e-14, rtol=1e-13, max_iter=2, modified=False)
 
 
 @pytest.mark.parametrize("mode", ["reverse", pytest.param("forward", marks=pytest.mark.slow)])
@@ -130,7 +151,7 @@ def test_sensitivity_through_sub_step_retries_equals_central_differences(mode):
     assert retried >= 5                     # the run really needed sub-step retries
     with pytest.raises(fl.SimulationError):   # and cannot do without them
         fl.simulate(m.compile(), t_end, dt,
-                    integrator=fl.GeneralizedAlpha(atol=1e-14, rtol=1e-13, max_iter=3,
+                    integrator=fl.GeneralizedAlpha(atol=1e-14, rtol=1e-13, max_iter=2,
                                                    modified=False, max_halvings=0))
     s = fl.sensitivity(m, ["beam.EI", "beam.mass_per_length"],
                        lambda s: s.node_displacement("beam", "tip")[-1, 1], t_end=t_end, dt=dt,

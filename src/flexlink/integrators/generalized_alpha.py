@@ -22,7 +22,7 @@ import numpy as np
 from ..kane.equations import constrained_residual, with_prescribed
 from ..model.model import Model
 from .linear_solvers import SOLVERS, factor_matrix, solver_layout
-from .newton import Tolerance
+from .newton import Group, Tolerance
 from .state import State
 
 
@@ -47,9 +47,16 @@ class GeneralizedAlpha(eqx.Module):
     """Settings of the generalized-α integrator.
 
     rho_inf: spectral radius at infinite frequency (0 ≤ ρ∞ ≤ 1; 1 = no numerical damping).
-    atol [m or rad], rtol [-]: Newton stops when every |Δq_i| ≤ atol + rtol |q_i| (and every
-    constraint |g_j| ≤ atol). max_iter: Newton iterations per attempt; modified: reuse the
-    iteration matrix (refreshed when the contraction is slower than `contraction`);
+    atol [m or rad], rtol [-]: Newton stops when the error bound θ/(1 − θ)·|Δ| of its last
+    iterate (`flexlink.integrators.newton`) is within atol + rtol |q_i| on every position,
+    atol_velocity [m/s or rad/s] + rtol |q̇_i| on every velocity, atol_acceleration [m/s² or
+    rad/s²] + rtol |q̈_i| on every acceleration (each floor raised to the round-off of the
+    positions over the step, ε max|q|/c_K) and atol_force + rtol_force (|λ_i| + max|λ|)
+    on every multiplier [N or N m], and every constraint |g_j| ≤ atol. The multipliers get
+    their own, looser relative tolerance (default 1e-5): they are reaction forces, and in
+    index-3 form they converge more slowly than the positions they hardly affect. max_iter: Newton iterations per
+    attempt; modified: reuse the iteration matrix (refreshed when the contraction rate θ is
+    above `contraction`);
     max_halvings: sub-step retries (h/2, h/4, ...) before the run stops with an error.
     solver: linear solver of the Newton systems: "dense", "banded" or "auto"
     (`flexlink.integrators.linear_solvers`).
@@ -58,9 +65,13 @@ class GeneralizedAlpha(eqx.Module):
     rho_inf: float = eqx.field(static=True, default=0.9)
     atol: float = eqx.field(static=True, default=1e-10)
     rtol: float = eqx.field(static=True, default=1e-8)
+    atol_velocity: float = eqx.field(static=True, default=1e-8)
+    atol_acceleration: float = eqx.field(static=True, default=1e-8)
+    rtol_force: float = eqx.field(static=True, default=1e-5)
+    atol_force: float = eqx.field(static=True, default=1e-10)
     max_iter: int = eqx.field(static=True, default=25)
     modified: bool = eqx.field(static=True, default=True)
-    contraction: float = eqx.field(static=True, default=0.3)
+    contraction: float = eqx.field(static=True, default=0.1)
     max_halvings: int = eqx.field(static=True, default=3)
     solver: str = eqx.field(static=True, default="auto")
 
@@ -112,6 +123,19 @@ class GeneralizedAlpha(eqx.Module):
             q1, qd1, qdd1 = full(x)
             return State(t1, q1, qd1, qdd1, base_a + (1 - af) / (1 - am) * x[:nf], x[nf:])
 
-        test = Tolerance(self.atol, self.rtol, nf, cK, q_pred, nf, cK)
+        # positions q = q_pred + c_K q̈, velocities q̇ = q̇_pred + c_C q̈, accelerations q̈ and
+        # multipliers, each relative to its own magnitude (Newton's module doc). Newton errors
+        # of a step are carried by the following steps and add up: an error δq̈ left in every
+        # step gives position errors ~ T² δq̈ at time T whatever h is, while a fixed bound on
+        # δq (or δq̇) alone would grow as 1/h³ (1/h) in q̈ — the stall of Andrews' squeezer.
+        nc = model.top.n_constraints
+        # velocities and accelerations are resolved no better than the round-off of the
+        # positions over the step (the constraint rows are g/c_K)
+        noise = jnp.finfo(float).eps / cK * jnp.max(jnp.abs(q_pred), initial=0.0)
+        lam_floor = self.rtol_force * jnp.max(jnp.abs(st.lam), initial=0.0) + self.atol_force
+        groups = (Group(0, nf, cC, qd_pred, self.atol_velocity + cC * noise),
+                  Group(0, nf, 1.0, 0.0, self.atol_acceleration + noise),
+                  Group(nf, nf + nc, 1.0, 0.0, lam_floor, self.rtol_force))
+        test = Tolerance(self.atol, self.rtol, nf, cK, q_pred, nf, cK, groups)
         return StepEquations(residual, factor, finish, full,
                              jnp.concatenate([qddf, st.lam]), test, t1)

@@ -26,10 +26,12 @@ BANDED_MIN_ELEMENTS = 16
 
 class Matrix(NamedTuple):
     """Factorized iteration matrix kept in the scan carry: `fac` (a `DenseFactor` or a
-    `structured.StructuredFactor`) and the step h it belongs to (0: invalid)."""
+    `structured.StructuredFactor`), the step h it belongs to (0: invalid) and the last
+    contraction estimate η of Newton with it (`newton.NewtonResult.rate`)."""
 
     fac: Any
     h: jax.Array
+    rate: jax.Array
 
 
 def solver_layout(model: Model, choice: str = "auto"):
@@ -47,10 +49,10 @@ def solver_layout(model: Model, choice: str = "auto"):
 def empty_matrix(model: Model, lay) -> Matrix:
     """An invalid (h = 0) `Matrix` of the right shapes, the initial scan carry."""
     if lay is not None:
-        return Matrix(structured.empty_factor(lay), jnp.asarray(0.0))
+        return Matrix(structured.empty_factor(lay), jnp.asarray(0.0), jnp.asarray(1.0))
     nx = len(model.top.free) + model.top.n_constraints
     return Matrix(DenseFactor(jnp.zeros((nx, nx)), jnp.zeros(nx, dtype=jnp.int32)),
-                  jnp.asarray(0.0))
+                  jnp.asarray(0.0), jnp.asarray(1.0))
 
 
 def factor_matrix(model: Model, lay, q, qd, qdd, lam, t, cK, cC, cM):

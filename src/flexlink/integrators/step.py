@@ -30,8 +30,10 @@ def step(model: Model, integ, st: State, h, mat: Matrix, lay, axis_name: str | N
     reuse = (mat.h == h) if integ.modified else jnp.asarray(False)
     res = newton(eq.residual, lambda x: eq.factor(x, lay), lambda f, b: solve_matrix(lay, f, b),
                  eq.x0, test=eq.test, max_iter=integ.max_iter, matrix=mat.fac, fresh=~reuse,
-                 modified=integ.modified, contraction=integ.contraction, axis_name=axis_name)
-    return (eq.finish(res.x), Matrix(res.matrix, jnp.asarray(h, dtype=mat.h.dtype)), res.code,
+                 modified=integ.modified, contraction=integ.contraction, axis_name=axis_name,
+                 rate=mat.rate)
+    return (eq.finish(res.x), Matrix(res.matrix, jnp.asarray(h, dtype=mat.h.dtype),
+                                     jnp.asarray(res.rate, dtype=mat.h.dtype)), res.code,
             res.iterations, res.residual_norm, res.x)
 
 
