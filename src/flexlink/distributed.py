@@ -42,6 +42,7 @@ from .integrators.codes import TASK_FAILED, Code
 from .integrators.generalized_alpha import GeneralizedAlpha
 from .integrators.loop import step_count
 from .io.model_file import load_model
+from .io.schema import INTEGRATOR_KEYS
 from .parameters import check_parameters
 
 
@@ -80,7 +81,14 @@ def _settings(a, t_end: float | None) -> dict:
         raise ModelError([Problem("--t-end", f"t_end = {te} s is shorter than dt = {a.dt} s",
                                   "give a longer end time")])
     return {"t_end": float(te), "dt": float(a.dt), "save_every": int(a.save_every),
-            "rho_inf": float(a.rho_inf), "formulation": a.formulation}
+            "rho_inf": float(a.rho_inf), "formulation": a.formulation,
+            "integrator": {k: getattr(a, k) for k in INTEGRATOR_KEYS}}
+
+
+def _integrator(settings: Mapping[str, Any]) -> GeneralizedAlpha:
+    """The integrator of a sweep's settings (all [[analysis]] solver keys; rho_inf alone in
+    settings written by older versions)."""
+    return GeneralizedAlpha(**settings.get("integrator", {"rho_inf": settings["rho_inf"]}))
 
 
 def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str, Sequence],
@@ -104,7 +112,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
             for k, v in values.items()}
     res = sweep(mech, vals, t_end=settings["t_end"], dt=settings["dt"],
                 save_every=settings["save_every"], formulation=settings["formulation"],
-                integrator=GeneralizedAlpha(rho_inf=settings["rho_inf"]), grid="zip",
+                integrator=_integrator(settings), grid="zip",
                 batch_size=max(pad_to, n))
     return {"indices": np.asarray(indices, dtype=np.int64), "t": res.t, "q": res.q[:n],
             "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
@@ -312,7 +320,7 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                              max(m.top.n_constraints for m in models))
     res = SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in names},
                       models=models, dt=settings["dt"],
-                      integrator=GeneralizedAlpha(rho_inf=settings["rho_inf"]), **arrays)
+                      integrator=_integrator(settings), **arrays)
     message = arrays["message"]
     outs = {}
     if outputs:

@@ -39,6 +39,24 @@ class ModelError(FlexlinkError, ValueError):
         super().__init__(f"{len(self.problems)} problem(s) in the model:\n{lines}")
 
 
+@dataclass(frozen=True)
+class Remedy:
+    """One thing a user can change about a failure: `text` (what to do, with the current value)
+    and `key`, the model-file key it refers to ("analysis.max_iter": key `max_iter` of the
+    [[analysis]] table; "joint.drive", ...), None where no single key does it."""
+
+    text: str
+    key: str | None = None
+
+
+def remedy_text(remedies) -> str:
+    """The remedies as one sentence ("reduce dt (now 0.001 s), raise max_iter (...), or ...")."""
+    texts = [r.text for r in remedies]
+    if len(texts) <= 1:
+        return "".join(texts)
+    return ", ".join(texts[:-1]) + ", or " + texts[-1]
+
+
 class SimulationError(FlexlinkError, RuntimeError):
     """An analysis that could not be completed (Newton did not converge, singular configuration...).
 
@@ -46,14 +64,17 @@ class SimulationError(FlexlinkError, RuntimeError):
         time: simulated time [s] at which it failed (None for time-independent analyses).
         residual: norm of the residual at the last iteration.
         iterations: Newton iterations done in the last attempt.
-        remedy: what to change.
+        remedy: what to change (text); remedies: the same as `Remedy` items, each naming the
+            model-file key it refers to.
     """
 
     def __init__(self, message: str, *, time: float | None = None, residual: float | None = None,
-                 iterations: int | None = None, remedy: str = ""):
+                 iterations: int | None = None, remedy: str = "", remedies=()):
         self.time = time
         self.residual = residual
         self.iterations = iterations
+        self.remedies = tuple(remedies)
+        remedy = remedy or remedy_text(self.remedies)
         self.remedy = remedy
         parts = [message]
         if time is not None:

@@ -166,4 +166,4 @@ body_b = "block"
 stiffness = [1.0, -2.0, 3.0]
 """)
     text = " ".join(f"{p.item} {p.message} {p.fix}" for p in check_model(bad))
-    assert "'b'" in text and "stiffness must be ≥ 0" in text
+    assert text.startswith("b (line") and "stiffness must be ≥ 0" in text

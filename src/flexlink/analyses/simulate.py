@@ -7,9 +7,9 @@ from typing import Callable
 import jax.numpy as jnp
 import numpy as np
 
-from ..errors import ModelError, Problem, SimulationError
+from ..errors import ModelError, Problem, Remedy, SimulationError
 from ..integrators.adjoint import NoAdjoint
-from ..integrators.codes import LOCKED, OK, Code
+from ..integrators.codes import LOCKED, NON_FINITE, OK, Code
 from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..integrators.loop import initial, run_steps, step_count
 from ..integrators.loop import trajectory as _trajectory
@@ -61,13 +61,21 @@ def failure_error(model: Model, code: int, q_last, *, time: float, residual: flo
             what = (f"the mechanism locks or reaches a singular configuration "
                     f"(σ_min/σ_max = {ratio:.1e} of the joint-coordinate constraint block); "
                     f"joints involved: {', '.join(names)}")
-    remedy = (f"reduce dt (now {dt:g} s; {integ.max_halvings} halvings were tried), raise "
-              f"max_iter (now {integ.max_iter}), add damping (rho_inf < 1), or check the model "
-              "for a singular configuration")
     if code == LOCKED:
-        remedy = Code(code).remedy
+        return SimulationError(what, time=time, residual=residual, iterations=iterations,
+                               remedies=Code(code).remedies)
+    remedies = [Remedy(f"reduce dt (now {dt:g} s)", "analysis.dt"),
+                Remedy(f"allow more sub-step retries (max_halvings, now {integ.max_halvings})",
+                       "analysis.max_halvings")]
+    if code != NON_FINITE:
+        remedies.append(Remedy(f"raise max_iter (now {integ.max_iter})", "analysis.max_iter"))
+    if integ.rho_inf > 0:
+        remedies.append(Remedy(f"add numerical damping (lower rho_inf, now {integ.rho_inf:g})",
+                               "analysis.rho_inf"))
+    remedies.append(Remedy("check the model for a singular configuration or loads and drive "
+                           "laws that grow without bound"))
     return SimulationError(what, time=time, residual=residual, iterations=iterations,
-                           remedy=remedy)
+                           remedies=remedies)
 
 
 def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAlpha | None = None,

@@ -110,7 +110,8 @@ def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
     chunks = max(1, min(50, n_steps // max(a.save_every, 1) // 10))
     if quiet:
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=1, raise_on_failure=False, monitors=monitors)
+                        chunks=1, raise_on_failure=False, monitors=monitors,
+                        allow_redundant=a.allow_redundant)
     t_start = time.perf_counter()
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                   TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
@@ -125,7 +126,8 @@ def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
                         description="simulating")
 
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
-                        chunks=chunks, progress=cb, raise_on_failure=False, monitors=monitors)
+                        chunks=chunks, progress=cb, raise_on_failure=False, monitors=monitors,
+                        allow_redundant=a.allow_redundant)
 
 
 def _summary_transient(console, sol, ds, wall):
@@ -223,7 +225,6 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     from ..analyses.modes import modes
     from ..analyses.static import solve_static
     from ..errors import FlexlinkError, FlexlinkValidityWarning, SimulationError
-    from ..integrators.generalized_alpha import GeneralizedAlpha
     from ..results.dataset import to_dataset
     from .netcdf import write_results
 
@@ -261,7 +262,7 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
                     console.print(f"error: t_end = {te} s is shorter than dt = {a.dt} s",
                                   style="red", markup=False)
                     return EXIT_INPUT
-                integ = GeneralizedAlpha(rho_inf=a.rho_inf)
+                integ = a.integrator()
                 with warnings.catch_warnings():     # the summary prints them
                     warnings.simplefilter("ignore", FlexlinkValidityWarning)
                     sol = _progress_runner(console, model, a, te, integ, quiet,

@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 from ..drives import DRIVE_LAWS
 from ..forces import Actuator, Bushing, SpringDamper
+from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..spec import JOINT_TYPES, ElasticLink, JointLoad, PointLoad, RigidBody
 
 SCHEMA_VERSION = 1
@@ -36,14 +37,42 @@ class _AnalysisS(_S):
     formulation: Literal["coupled", "simplified", "linear", "rigid"] = "coupled"
 
 
+def _ga_default(name):
+    """The default of a `GeneralizedAlpha` setting (one source for the file and the API)."""
+    return GeneralizedAlpha.__dataclass_fields__[name].default
+
+
 class TransientS(_AnalysisS):
-    """Transient run: t_end [s], dt [s], rho_inf (0..1), save_every (≥ 1)."""
+    """Transient run: t_end [s], dt [s], save_every (≥ 1) and the integrator's settings
+    (`flexlink.GeneralizedAlpha`, the same names and defaults): rho_inf (0..1, numerical
+    damping); Newton's tolerances atol [m or rad], rtol [-], atol_velocity [m/s or rad/s],
+    atol_acceleration [m/s² or rad/s²], rtol_force [-], atol_force [N or N m]; max_iter
+    (iterations per attempt), modified (reuse the iteration matrix), contraction (refresh it
+    when an iteration contracts by less), max_halvings (sub-step retries), solver ("auto",
+    "dense", "banded"); allow_redundant: run a loop whose joint-coordinate constraint block is
+    rank deficient (closed by elastic coordinates only)."""
 
     type: Literal["transient"]
     t_end: Pos
     dt: Pos
-    rho_inf: Annotated[float, Field(ge=0, le=1)] = 0.9
+    rho_inf: Annotated[float, Field(ge=0, le=1)] = _ga_default("rho_inf")
     save_every: Annotated[int, Field(ge=1)] = 1
+    atol: Pos = _ga_default("atol")
+    rtol: NonNeg = _ga_default("rtol")
+    atol_velocity: Pos = _ga_default("atol_velocity")
+    atol_acceleration: Pos = _ga_default("atol_acceleration")
+    rtol_force: NonNeg = _ga_default("rtol_force")
+    atol_force: Pos = _ga_default("atol_force")
+    max_iter: Annotated[int, Field(ge=1, le=1000)] = _ga_default("max_iter")
+    modified: bool = _ga_default("modified")
+    contraction: Annotated[float, Field(gt=0, le=1)] = _ga_default("contraction")
+    max_halvings: Annotated[int, Field(ge=0, le=20)] = _ga_default("max_halvings")
+    solver: Literal["auto", "dense", "banded"] = _ga_default("solver")
+    allow_redundant: bool = False
+
+    def integrator(self) -> GeneralizedAlpha:
+        """The `GeneralizedAlpha` of these settings."""
+        return GeneralizedAlpha(**{k: getattr(self, k) for k in INTEGRATOR_KEYS})
 
     @model_validator(mode="after")
     def _steps(self):
@@ -68,6 +97,10 @@ class ModesS(_AnalysisS):
     t: NonNeg = 0.0
     gyroscopic: bool = True
 
+
+#: the keys of a transient [[analysis]] that set the integrator (`TransientS.integrator`)
+INTEGRATOR_KEYS = ("rho_inf", "atol", "rtol", "atol_velocity", "atol_acceleration", "rtol_force",
+                   "atol_force", "max_iter", "modified", "contraction", "max_halvings", "solver")
 
 AnalysisS = Annotated[Union[TransientS, StaticS, ModesS], Field(discriminator="type")]
 ANALYSIS_TYPES = ("transient", "static", "modes")
