@@ -17,7 +17,8 @@ from ..elements.family import FAMILIES
 from ..errors import ModelError, Problem
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
 from ..forces import ForceElement
-from .model import BodyTop, FamilyTop, ForceTop, JointTop, LinkTop, LoadTop, Topology
+from .force_plan import force_element_values, plan_force_elements
+from .model import BodyTop, FamilyTop, JointTop, LinkTop, LoadTop, Topology
 from .names import NameIndex, parse_node
 
 FORMULATIONS = ("coupled", "simplified", "linear", "rigid")
@@ -129,24 +130,7 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
                                     "law to track", "add target = {law = ...}, or set kp and "
                                     "kd to 0"))
     for fe in mech.of_type(ForceElement):
-        _force_element_values(fe, problems)
-
-
-def _force_element_values(fe: ForceElement, problems: list[Problem]):
-    """Range checks of a force element: non-negative stiffness, damping and rest length."""
-    def values(v):
-        return v if isinstance(v, tuple) else (v,)
-
-    for field in ("stiffness", "damping", "rest_length"):
-        if not hasattr(fe, field):
-            continue
-        v = values(getattr(fe, field))
-        if not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0 for x in v):
-            problems.append(Problem(fe.name, f"{field} must be ≥ 0, got {getattr(fe, field)!r}",
-                                    f"give {field} as non-negative number(s) in SI units"))
-    if (fe.body_a == fe.body_b and fe.at_a == fe.at_b):
-        problems.append(Problem(fe.name, "both ends are the same place",
-                                "attach at_b to another place or another body"))
+        force_element_values(fe, problems)
 
 
 def resolve_place(mech, body_name, at, problems, item, side) -> Place | None:
@@ -395,27 +379,9 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
         pl_body.append(-1 if pl.body == "ground" else body_index[pl.body])
         pl_node.append(node_ref(pl.body, place))
         pl_plan.append((pl.name, place))
-    fe_items = mech.of_type(ForceElement)
-    fe_plan, fe_top = [], {k: [] for k in ("body_a", "node_a", "body_b", "node_b")}
-    for fe in fe_items:
-        places = []
-        for body, at, side in fe.places():
-            place = resolve_place(mech, body, at, problems, fe.name, f"body_{side}")
-            if place is None:
-                continue
-            fe_top[f"body_{side}"].append(-1 if body == "ground" else body_index[body])
-            fe_top[f"node_{side}"].append(node_ref(body, place))
-            places.append(place)
-        if len(places) == 2:
-            fe_plan.append((fe.name, places[0], places[1]))
+    forces, fe_plan = plan_force_elements(mech, body_index, node_ref, problems)
     if problems:
         raise ModelError(problems)
-    forces = ForceTop(tuple(fe.kind for fe in fe_items), tuple(fe_top["body_a"]),
-                      tuple(fe_top["node_a"]), tuple(fe_top["body_b"]), tuple(fe_top["node_b"]),
-                      tuple(getattr(fe, "fn", None) for fe in fe_items),
-                      tuple(getattr(fe, "curve", None) is not None for fe in fe_items),
-                      tuple(getattr(fe, "law", None) is not None for fe in fe_items),
-                      tuple(fe.name for fe in fe_items))
 
     driven = [n for n in joint_coord if n in drives]
     prescribed = tuple(joint_coord[n][0] for n in driven)
