@@ -95,6 +95,15 @@ def test_actuator_smooth_step_ramp_and_tabulated_spring():
     x, v, _ = sol.joint("slide")
     assert float(x[-1]) - 0.05 == pytest.approx(F * T**2 / (7 * mass), rel=1e-5)
     assert float(v[-1]) == pytest.approx(F * T / (2 * mass), rel=1e-5)
+    # the results file carries the actuator's state and force, named and with units
+    from flexlink.results.dataset import to_dataset
+    ds = to_dataset(sol)
+    s = np.clip(np.asarray(sol.t) / T, 0, 1)
+    np.testing.assert_allclose(ds["ram_force"].values, F * s**3 * (10 - 15 * s + 6 * s**2),
+                               atol=1e-9)
+    np.testing.assert_allclose(ds["ram_length"].values, np.asarray(x) + 0.3, rtol=1e-12)
+    np.testing.assert_allclose(ds["ram_length_rate"].values, np.asarray(v), atol=1e-12)
+    assert ds["ram_force"].attrs["units"] == "N" and ds["ram_length"].attrs["units"] == "m"
 
     lin = block().add(fl.SpringDamper(name="s", body_a="ground", at_a=(-0.3, 0.0),
                                       body_b="block", stiffness=400.0, rest_length=0.3))

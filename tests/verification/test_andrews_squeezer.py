@@ -61,3 +61,12 @@ def test_model_file_checks_and_assembles(model):
     assert qdd["Theta"] == pytest.approx(-10666.8329399656, rel=1e-8)
     assert abs(qdd["gamma"]) < 1e-6
     assert float(np.max(np.abs(sol.constraint_drift()))) < 1e-12
+    # the results name the motor torque and the spring's state: compressed at the start,
+    # L = 0.0526725 m < l0 = 0.07785 m, pushing with c0 (l0 − L) = 114.05 N
+    from flexlink.results.dataset import to_dataset
+    ds = to_dataset(sol)
+    np.testing.assert_allclose(ds["motor_torque"].values, 0.033)
+    assert float(ds["spring_length"][0]) == pytest.approx(0.0526725, abs=1e-7)
+    assert float(ds["spring_tension"][0]) == pytest.approx(
+        4530.0 * (float(ds["spring_length"][0]) - 0.07785), rel=1e-12)
+    assert float(ds["spring_tension"][0]) == pytest.approx(-114.05, abs=0.01)

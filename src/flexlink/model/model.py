@@ -112,7 +112,7 @@ class JointTop:
 @dataclass(frozen=True)
 class LoadTop:
     """Static part of loads: joint loads (coord, fn, has_target) and point loads (body, node,
-    fn, follower)."""
+    fn, follower); the joint loads' names."""
 
     joint_coords: tuple[int, ...]
     joint_fns: tuple[Callable | None, ...]
@@ -121,6 +121,7 @@ class LoadTop:
     point_node: tuple[NodeRef | None, ...]
     point_fns: tuple[Callable | None, ...]
     point_follower: tuple[bool, ...]
+    joint_names: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -393,7 +393,8 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
                     tuple(jl.fn for jl in jl_items),
                     tuple(jl.target is not None for jl in jl_items),
                     tuple(pl_body), tuple(pl_node), tuple(pl.fn for pl in pl_items),
-                    tuple(pl.frame == "body" for pl in pl_items))
+                    tuple(pl.frame == "body" for pl in pl_items),
+                    tuple(jl.name for jl in jl_items))
     top = Topology(mech.name, formulation, 2, n_full, free, prescribed, tuple(coord_names),
                    bodies, tuple(link_tops), fam_tops, tuple(jtops), tuple(range(len(tree))),
                    tuple(range(len(tree), len(all_joints))),

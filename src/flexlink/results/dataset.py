@@ -8,7 +8,9 @@ Variables (every one has ``units`` and ``long_name``):
 - ``q``, ``qd``, ``qdd`` (time, coordinate);
 - per joint with a coordinate: ``<joint>_angle`` (revolute, rad) or ``<joint>_position``
   (prismatic, m), ``<joint>_speed``, ``<joint>_acceleration``; driven joints also
-  ``<joint>_drive_force`` (the torque [N m] or force [N] the drive applies);
+  ``<joint>_drive_force`` (the torque [N m] or force [N] the drive applies) and
+  ``<joint>_drive_power`` [W]; every joint load's ``<name>_torque``/``_force`` and every force
+  element's length, rate and force (`flexlink.results.load_outputs.load_histories`);
 - per elastic link: ``<link>_axial``, ``<link>_transverse``, ``<link>_rotation`` (time, node)
   in the link frame; ``<link>_x``, ``<link>_y`` ground positions of the nodes;
   ``<link>_tip_axial``, ``<link>_tip_transverse`` (time); ``<link>_pose`` (time, pose);
@@ -39,6 +41,7 @@ import numpy as np
 from .._version import __version__
 from ..kane.kinematics import body_frame_list, nodal_vectors, parent_attachment, stack
 from ..spec import JOINT_TYPES, RigidBody
+from .load_outputs import load_histories
 from .solution import StaticSolution
 from .stresses import link_stresses, stress_variables
 
@@ -160,10 +163,15 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                 sol.qdd[:, c], ("time",), f"{u}/s2", f"{what} acceleration of joint {jt.name}")
             if c in top.prescribed:
                 rev = what == "angle"
-                dv[f"{jt.name}_drive_force"] = da(sol.drive_force(jt.name), ("time",),
-                                                  "N m" if rev else "N",
+                tau = np.asarray(sol.drive_force(jt.name))
+                dv[f"{jt.name}_drive_force"] = da(tau, ("time",), "N m" if rev else "N",
                                                   f"{'torque' if rev else 'force'} applied by "
                                                   f"the drive of joint {jt.name}")
+                dv[f"{jt.name}_drive_power"] = da(tau * np.asarray(sol.qd[:, c]), ("time",),
+                                                  "W", f"power delivered by the drive of "
+                                                  f"joint {jt.name}")
+    for name, (v, u, long) in load_histories(model, t, q, jnp.asarray(sol.qd)).items():
+        dv[name] = da(v, ("time",), u, long)
 
     for lt in top.links:
         fam = top.families[lt.family].kernel

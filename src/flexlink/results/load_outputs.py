@@ -1,0 +1,97 @@
+"""Histories of the loads a user applies, for results files: the torque or force of every
+joint load (and PD controller), and the state and force of every force element."""
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..kane import force_elements
+from ..model.model import Model
+
+
+def _joint_load_values(model: Model, t, q, qd):
+    """(n_jl,) generalized force of each joint load at one state [N m or N]: constant torque,
+    spring-damper, PD tracking and Python law, as in `kane.residual.applied_force`."""
+    top, prm = model.top, model.p
+    out = []
+    tgt = iter(prm.jl_targets)
+    for i, (c, fn, has_t) in enumerate(zip(top.loads.joint_coords, top.loads.joint_fns,
+                                           top.loads.joint_has_target)):
+        tau = (prm.jl_torque[i] - prm.jl_stiffness[i] * (q[c] - prm.jl_rest[i])
+               - prm.jl_damping[i] * qd[c])
+        if has_t:
+            th, thd, _ = next(tgt)(t)
+            tau = tau + prm.jl_kp[i] * (th - q[c]) + prm.jl_kd[i] * (thd - qd[c])
+        if fn is not None:
+            tau = tau + fn(t, q[c], qd[c])
+        out.append(tau)
+    return jnp.stack(out) if out else jnp.zeros(0)
+
+
+@eqx.filter_jit
+def _histories(model: Model, t, q, qd):
+    def one(t_, q_, qd_):
+        s, sd, f = force_elements.evaluate(model, q_, qd_, t_)
+        return _joint_load_values(model, t_, q_, qd_), s, sd, f
+    return jax.vmap(one)(t, q, qd)
+
+
+def load_histories(model: Model, t, q, qd) -> dict:
+    """name → (values (n_t,), units, long name) of every joint load and force element over the
+    saved states (t (n_t,) [s], q, q̇ (n_t, n_full)).
+
+    Joint load ``<name>_torque`` [N m] (revolute) or ``<name>_force`` [N] (prismatic), positive
+    in the sense of the joint coordinate. Spring-damper ``<name>_length`` [m],
+    ``<name>_length_rate`` [m/s], ``<name>_tension`` [N] (positive pulling the places together);
+    actuator ``<name>_length``, ``<name>_length_rate``, ``<name>_force`` [N] (positive pushing
+    apart); bushing ``<name>_x``, ``<name>_y`` [m], ``<name>_angle`` [rad] (B relative to A, in
+    A's frame) and ``<name>_force_x``, ``<name>_force_y`` [N], ``<name>_moment`` [N m] (on A, in
+    A's frame; B gets the opposite)."""
+    top = model.top
+    if not top.loads.joint_coords and not top.forces.kinds:
+        return {}
+    jl, s, sd, f = jax.tree_util.tree_map(np.asarray, _histories(
+        model, jnp.asarray(t, dtype=float), jnp.asarray(q), jnp.asarray(qd)))
+    out = {}
+    kinds = {}
+    for jt in top.joints:
+        for c in jt.coords:
+            kinds[c] = jt.name
+    for i, (name, c) in enumerate(zip(top.loads.joint_names, top.loads.joint_coords)):
+        rev = _is_angle(model, c)
+        out[f"{name}_{'torque' if rev else 'force'}"] = (
+            jl[:, i], "N m" if rev else "N", f"{'torque' if rev else 'force'} of joint load "
+            f"{name} on joint {kinds.get(c, c)} (positive along the joint coordinate)")
+    k = 0
+    for name, kind in zip(top.forces.names, top.forces.kinds):
+        if kind == "bushing":
+            for j, (lab, u) in enumerate((("x", "m"), ("y", "m"), ("angle", "rad"))):
+                out[f"{name}_{lab}"] = (s[:, k + j], u, f"{lab} of place B relative to A "
+                                        f"(bushing {name}, in A's frame)")
+            for j, (lab, u) in enumerate((("force_x", "N"), ("force_y", "N"),
+                                          ("moment", "N m"))):
+                out[f"{name}_{lab}"] = (f[:, k + j], u, f"{lab} of bushing {name} on place A "
+                                        "(in A's frame; B gets the opposite)")
+            k += 3
+            continue
+        out[f"{name}_length"] = (s[:, k], "m", f"distance between the places of {name}")
+        out[f"{name}_length_rate"] = (sd[:, k], "m/s", f"rate of the length of {name}")
+        if kind == "actuator":
+            out[f"{name}_force"] = (-f[:, k], "N", f"force of actuator {name} (positive "
+                                    "pushing its places apart)")
+        else:
+            out[f"{name}_tension"] = (f[:, k], "N", f"tension of spring-damper {name} "
+                                      "(positive pulling its places together)")
+        k += 1
+    return out
+
+
+def _is_angle(model: Model, c: int) -> bool:
+    from ..spec import JOINT_TYPES
+    for jt in model.top.joints:
+        if c in jt.coords:
+            kind = JOINT_TYPES[jt.type].coordinates[jt.coords.index(c)]
+            return kind[1] == "rad"
+    return True
