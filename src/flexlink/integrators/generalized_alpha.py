@@ -50,8 +50,10 @@ class GeneralizedAlpha(eqx.Module):
     atol [m or rad], rtol [-]: Newton stops when the error bound θ/(1 − θ)·|Δ| of its last
     iterate (`flexlink.integrators.newton`) is within atol + rtol |q_i| on every position,
     atol_velocity [m/s or rad/s] + rtol |q̇_i| on every velocity, atol_acceleration [m/s² or
-    rad/s²] + rtol |q̈_i| on every acceleration (each floor raised to the round-off of the
-    positions over the step, ε max|q|/c_K) and atol_force + rtol_force (|λ_i| + max|λ|)
+    rad/s²] + rtol_acceleration |q̈_i| on every acceleration (each floor raised to the
+    round-off of the positions over the step, ε max|q|/c_K; rtol_acceleration 1e-7: at 1e-8
+    the elastic accelerations of stiff links stagnate at their round-off and force sub-steps)
+    and atol_force + rtol_force (|λ_i| + max|λ|)
     on every multiplier [N or N m], and every constraint |g_j| ≤ atol. The multipliers get
     their own, looser relative tolerance (default 1e-5): they are reaction forces, and in
     index-3 form they converge more slowly than the positions they hardly affect. max_iter: Newton iterations per
@@ -67,6 +69,7 @@ class GeneralizedAlpha(eqx.Module):
     rtol: float = eqx.field(static=True, default=1e-8)
     atol_velocity: float = eqx.field(static=True, default=1e-8)
     atol_acceleration: float = eqx.field(static=True, default=1e-8)
+    rtol_acceleration: float = eqx.field(static=True, default=1e-7)
     rtol_force: float = eqx.field(static=True, default=1e-5)
     atol_force: float = eqx.field(static=True, default=1e-10)
     max_iter: int = eqx.field(static=True, default=25)
@@ -134,7 +137,8 @@ class GeneralizedAlpha(eqx.Module):
         noise = jnp.finfo(float).eps / cK * jnp.max(jnp.abs(q_pred), initial=0.0)
         lam_floor = self.rtol_force * jnp.max(jnp.abs(st.lam), initial=0.0) + self.atol_force
         groups = (Group(0, nf, cC, qd_pred, self.atol_velocity + cC * noise),
-                  Group(0, nf, 1.0, 0.0, self.atol_acceleration + noise),
+                  Group(0, nf, 1.0, 0.0, self.atol_acceleration + noise,
+                        self.rtol_acceleration),
                   Group(nf, nf + nc, 1.0, 0.0, lam_floor, self.rtol_force))
         test = Tolerance(self.atol, self.rtol, nf, cK, q_pred, nf, cK, groups)
         return StepEquations(residual, factor, finish, full,

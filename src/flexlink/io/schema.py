@@ -46,7 +46,7 @@ class TransientS(_AnalysisS):
     """Transient run: t_end [s], dt [s], save_every (≥ 1) and the integrator's settings
     (`flexlink.GeneralizedAlpha`, the same names and defaults): rho_inf (0..1, numerical
     damping); Newton's tolerances atol [m or rad], rtol [-], atol_velocity [m/s or rad/s],
-    atol_acceleration [m/s² or rad/s²], rtol_force [-], atol_force [N or N m]; max_iter
+    atol_acceleration [m/s² or rad/s²], rtol_acceleration [-], rtol_force [-], atol_force [N or N m]; max_iter
     (iterations per attempt), modified (reuse the iteration matrix), contraction (refresh it
     when an iteration contracts by less), max_halvings (sub-step retries), solver ("auto",
     "dense", "banded"); allow_redundant: run a loop whose joint-coordinate constraint block is
@@ -61,6 +61,7 @@ class TransientS(_AnalysisS):
     rtol: NonNeg = _ga_default("rtol")
     atol_velocity: Pos = _ga_default("atol_velocity")
     atol_acceleration: Pos = _ga_default("atol_acceleration")
+    rtol_acceleration: NonNeg = _ga_default("rtol_acceleration")
     rtol_force: NonNeg = _ga_default("rtol_force")
     atol_force: Pos = _ga_default("atol_force")
     max_iter: Annotated[int, Field(ge=1, le=1000)] = _ga_default("max_iter")
@@ -99,8 +100,8 @@ class ModesS(_AnalysisS):
 
 
 #: the keys of a transient [[analysis]] that set the integrator (`TransientS.integrator`)
-INTEGRATOR_KEYS = ("rho_inf", "atol", "rtol", "atol_velocity", "atol_acceleration", "rtol_force",
-                   "atol_force", "max_iter", "modified", "contraction", "max_halvings", "solver")
+INTEGRATOR_KEYS = ("rho_inf", "atol", "rtol", "atol_velocity", "atol_acceleration",
+                   "rtol_acceleration", "rtol_force", "atol_force", "max_iter", "modified", "contraction", "max_halvings", "solver")
 
 AnalysisS = Annotated[Union[TransientS, StaticS, ModesS], Field(discriminator="type")]
 ANALYSIS_TYPES = ("transient", "static", "modes")
