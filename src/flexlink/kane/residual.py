@@ -94,11 +94,11 @@ def place_frame(model: Model, q, body: int, node):
     return R
 
 
-def applied_force(model: Model, q, qd, t):
-    """Generalized applied forces (n_full,) of joint loads, point loads and force elements (part
-    of F, eq 24)."""
+def joint_load_values(model: Model, q, qd, t) -> list:
+    """The generalized force of each joint load [N m or N], in the order of
+    `LoadTop.joint_coords`: constant torque, spring-damper, PD tracking and Python law."""
     top, prm = model.top, model.p
-    out = jnp.zeros(top.n_full)
+    out = []
     tgt = iter(prm.jl_targets)
     for i, (c, fn, has_t) in enumerate(zip(top.loads.joint_coords, top.loads.joint_fns,
                                            top.loads.joint_has_target)):
@@ -109,6 +109,16 @@ def applied_force(model: Model, q, qd, t):
             tau = tau + prm.jl_kp[i] * (th - q[c]) + prm.jl_kd[i] * (thd - qd[c])
         if fn is not None:
             tau = tau + fn(t, q[c], qd[c])
+        out.append(tau)
+    return out
+
+
+def applied_force(model: Model, q, qd, t):
+    """Generalized applied forces (n_full,) of joint loads, point loads and force elements (part
+    of F, eq 24)."""
+    top, prm = model.top, model.p
+    out = jnp.zeros(top.n_full)
+    for c, tau in zip(top.loads.joint_coords, joint_load_values(model, q, qd, t)):
         out = out.at[c].add(tau)
     for i, (b, node, fn, follower) in enumerate(zip(top.loads.point_body, top.loads.point_node,
                                                      top.loads.point_fns,

@@ -8,33 +8,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..kane import force_elements
+from ..kane.residual import joint_load_values
 from ..model.model import Model
-
-
-def _joint_load_values(model: Model, t, q, qd):
-    """(n_jl,) generalized force of each joint load at one state [N m or N]: constant torque,
-    spring-damper, PD tracking and Python law, as in `kane.residual.applied_force`."""
-    top, prm = model.top, model.p
-    out = []
-    tgt = iter(prm.jl_targets)
-    for i, (c, fn, has_t) in enumerate(zip(top.loads.joint_coords, top.loads.joint_fns,
-                                           top.loads.joint_has_target)):
-        tau = (prm.jl_torque[i] - prm.jl_stiffness[i] * (q[c] - prm.jl_rest[i])
-               - prm.jl_damping[i] * qd[c])
-        if has_t:
-            th, thd, _ = next(tgt)(t)
-            tau = tau + prm.jl_kp[i] * (th - q[c]) + prm.jl_kd[i] * (thd - qd[c])
-        if fn is not None:
-            tau = tau + fn(t, q[c], qd[c])
-        out.append(tau)
-    return jnp.stack(out) if out else jnp.zeros(0)
 
 
 @eqx.filter_jit
 def _histories(model: Model, t, q, qd):
     def one(t_, q_, qd_):
         s, sd, f = force_elements.evaluate(model, q_, qd_, t_)
-        return _joint_load_values(model, t_, q_, qd_), s, sd, f
+        jl = joint_load_values(model, q_, qd_, t_)
+        return (jnp.stack(jl) if jl else jnp.zeros(0)), s, sd, f
     return jax.vmap(one)(t, q, qd)
 
 
