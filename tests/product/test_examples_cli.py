@@ -59,6 +59,24 @@ def test_modes_command_gives_clamped_free_frequency():
     assert "3.79" in r.output
 
 
+def test_pd_arm_short_run_stores_the_controller_torques(tmp_path):
+    """A model with joint loads and no force elements writes its joint-load histories; each PD
+    torque is kp (target − angle) + kd (target rate − rate) at the saved samples."""
+    out = tmp_path / "arm.nc"
+    r = runner.invoke(app, ["run", str(EXAMPLES / "pd_arm.toml"), "--t-end", "0.1", "-o",
+                            str(out), "--quiet"])
+    assert r.exit_code == 0, r.output
+    ds = load_results(out)
+    t = ds["time"].values
+    s = np.clip(t / 1.0, 0.0, 1.0)
+    # the quintic smooth step 0 -> 0.8 rad over 0..1 s and its rate
+    target, target_rate = 0.8 * s**3 * (10 - 15 * s + 6 * s**2), 0.8 * 30 * s**2 * (1 - s)**2
+    expected = (300.0 * (target - ds["shoulder_angle"].values)
+                + 40.0 * (target_rate - ds["shoulder_speed"].values))
+    np.testing.assert_allclose(ds["shoulder_pd_torque"].values, expected, rtol=1e-9, atol=1e-9)
+    assert float(np.max(np.abs(expected))) > 1.0
+
+
 @pytest.mark.slow
 def test_pd_arm_example_settles_on_targets(tmp_path):
     out = tmp_path / "arm.nc"

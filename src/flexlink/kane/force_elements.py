@@ -58,6 +58,8 @@ def element_forces(model: Model, s, sd, t):
     """The forces f (n_s,) conjugate to the measures s: tension [N] of a spring-damper, force
     [N] of an actuator (as −F: an actuator force pushes apart), (f_x, f_y, m) of a bushing on A."""
     fe, p = model.top.forces, model.p
+    if not fe.kinds:
+        return jnp.zeros(0)
     out, k = [], 0
     curves = iter(p.fe_curves)
     laws = iter(p.fe_laws)
