@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..frames import Frame, apply, compose, identity, inverse, vee
+from ..frames import Frame, apply, compose, identity, inverse, planar, vee
 from ..model.model import Model, NodeRef
 from ..spec import JOINT_TYPES
 
@@ -75,11 +75,15 @@ def body_frame_list(model: Model, q_full, nodes=None) -> list[Frame]:
     """Ground frames of all bodies in tree order, as a list."""
     nodes = nodal_vectors(model, q_full) if nodes is None else nodes
     frames: list = [None] * len(model.top.bodies)
-    for j in model.top.tree_joints:
+    probe = model.top.probe
+    for k, j in enumerate(model.top.tree_joints):
         jt = model.top.joints[j]
         attach = parent_attachment(model, frames, nodes, j)
         q_j = JOINT_TYPES[jt.type].transform(model.p.joint_param[j],
                                              q_full[np.asarray(jt.coords, dtype=np.int32)])
+        if probe is not None:      # reaction probe: a rigid displacement of the child side
+            e = q_full[probe + 3 * k:probe + 3 * k + 3]
+            q_j = compose(q_j, planar(e[0], e[1], e[2]))
         frames[jt.child_body] = compose(compose(attach, q_j),
                                         inverse(_joint_frame(model, j, "child")))
     return frames

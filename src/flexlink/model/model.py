@@ -163,6 +163,10 @@ class Topology:
     n_constraints: int
     loads: LoadTop
     forces: ForceTop = ForceTop()
+    # reaction probe (`flexlink.results.reactions`): None, or the index in q_full of the first
+    # of 3 probe coordinates per tree joint (a planar rigid displacement of the joint's child
+    # attachment in its own frame, held at zero; their residual rows are the joint's reaction)
+    probe: int | None = None
 
     @property
     def n_free(self) -> int:

@@ -11,12 +11,17 @@ Variables (every one has ``units`` and ``long_name``):
   ``<joint>_drive_force`` (the torque [N m] or force [N] the drive applies) and
   ``<joint>_drive_power`` [W]; every joint load's ``<name>_torque``/``_force`` and every force
   element's length, rate and force (`flexlink.results.load_outputs.load_histories`);
+  every joint's reaction ``<joint>_reaction_force_x``/``_y`` [N] (ground frame) and
+  ``<joint>_reaction_moment`` [N m] (about the child attachment point), the load its parent
+  side exerts on its child side; with a sliding axis also ``_reaction_force_axial``/``_normal``
+  (`flexlink.results.reactions`);
 - per elastic link: ``<link>_axial``, ``<link>_transverse``, ``<link>_rotation`` (time, node)
   in the link frame; ``<link>_x``, ``<link>_y`` ground positions of the nodes;
   ``<link>_tip_axial``, ``<link>_tip_transverse`` (time); ``<link>_pose`` (time, pose);
   and, with stresses, the section forces of `flexlink.results.stresses`;
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
-- ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
+- ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time);
+- where the energy balance was evaluated, its terms (`energy_histories`) [J].
 
 Attributes of a transient result also hold its initial (assembled) state: for every joint
 variable above, ``initial_<joint>_angle`` / ``initial_<joint>_position`` and
@@ -42,6 +47,7 @@ from .._version import __version__
 from ..kane.kinematics import body_frame_list, nodal_vectors, parent_attachment, stack
 from ..spec import JOINT_TYPES, RigidBody
 from .load_outputs import load_histories
+from .reactions import reaction_histories
 from .solution import StaticSolution
 from .stresses import link_stresses, stress_variables
 
@@ -91,6 +97,38 @@ def _rigid_points(mechanism, model, poses):
         y = pose[:, None, 1] + s[:, None] * pts[None, :, 0] + c[:, None] * pts[None, :, 1]
         out[b.name] = (names, np.stack([x, y], axis=-1))
     return out
+
+
+def energy_histories(sol, t) -> dict:
+    """name → (values (n_t,) [J], long name) of the energy terms of a run whose energy balance
+    was evaluated (`flexlink.results.energy_balance`; {} otherwise). The terms satisfy
+
+        E − E(0) = work_drives + work_loads − energy_damping − energy_numerical_dissipation
+                   + energy_balance_error,   E = energy_kinetic + energy_strain + energy_potential,
+
+    where the remainder of the balance is split into the integrator's numerical dissipation
+    (at ρ∞ < 1, the energy it removed: max(0, −remainder)) and the balance error (the rest; at
+    ρ∞ = 1 all of the remainder)."""
+    bal = getattr(sol, "energy_balance", None)
+    if bal is None or np.shape(bal.t) != np.shape(t):
+        return {}
+    rem = np.asarray(bal.remainder)
+    num = np.maximum(0.0, -rem) if bal.numerically_damped else np.zeros_like(rem)
+    return {
+        "energy_kinetic": (bal.kinetic, "kinetic energy T"),
+        "energy_strain": (bal.strain, "strain energy U of the elastic links"),
+        "energy_potential": (bal.potential, "gravity potential energy V"),
+        "work_drives": (bal.work_drives, "work done by the drives since the start"),
+        "work_loads": (bal.work_loads, "work done by joint loads, point loads and force "
+                       "elements since the start"),
+        "energy_damping": (bal.dissipation, "energy dissipated by the links' Rayleigh "
+                           "damping since the start"),
+        "energy_numerical_dissipation": (num, "energy removed by the integrator's numerical "
+                                         f"damping (rho_inf = {bal.rho_inf}) since the start"),
+        "energy_balance_error": (rem + num, "energy balance error: E − E(0) − work + "
+                                 "dissipation not explained by any term (the time "
+                                 "discretization error)"),
+    }
 
 
 def validity_attrs(sol) -> dict:
@@ -171,6 +209,12 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                                                   "W", f"power delivered by the drive of "
                                                   f"joint {jt.name}")
     for name, (v, u, long) in load_histories(model, t, q, jnp.asarray(sol.qd)).items():
+        dv[name] = da(v, ("time",), u, long)
+    for name, (v, long) in energy_histories(sol, t).items():
+        dv[name] = da(v, ("time",), "J", long)
+    for name, (v, u, long) in reaction_histories(model, t, q, jnp.asarray(sol.qd),
+                                                 jnp.asarray(sol.qdd),
+                                                 jnp.asarray(sol.lam)).items():
         dv[name] = da(v, ("time",), u, long)
 
     for lt in top.links:
