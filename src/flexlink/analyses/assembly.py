@@ -68,7 +68,10 @@ def check_redundancy(model: Model, q=None):
         raise ModelError([Problem(n, "its constraint equations are redundant (the joint-coordinate "
                                   f"block of the constraint Jacobian loses rank: σ_min/σ_max = "
                                   f"{ratio:.1e})", "remove the joint, or replace it by one with "
-                                  "fewer constraints (e.g. a slider instead of a revolute)")
+                                  "fewer constraints (e.g. a slider instead of a revolute); "
+                                  "where elastic links close the loop by deforming (a beam "
+                                  "clamped at both ends), set allow_redundant = true in the "
+                                  "[[analysis]] table (simulate(..., allow_redundant=True))")
                           for n in names])
 
 
