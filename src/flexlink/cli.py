@@ -222,13 +222,17 @@ def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an
           workers: Optional[int] = typer.Option(None, "--workers", help="run the chunks on an "
                                                 "embedded local Dask cluster of N worker "
                                                 "processes (loopback only)"),
-          quiet: bool = typer.Option(False, "--quiet", help="no progress bar")):
+          quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+          strict: bool = typer.Option(False, "--strict", help="fail (exit code 3) when a "
+                                      "validity monitor warned on any variant (the results "
+                                      "are still written)")):
     """`flexlink sweep`: see _SWEEP_HELP; the work is `flexlink.io.sweep_command.run_sweep_command`."""
     from .io.sweep_command import run_sweep_command
 
     raise typer.Exit(run_sweep_command(_console(), model_file, param, values, grid=grid,
                                        output=output, batch_size=batch_size, t_end=t_end,
-                                       scheduler=scheduler, workers=workers, quiet=quiet))
+                                       scheduler=scheduler, workers=workers, quiet=quiet,
+                                       strict=strict))
 
 
 @app.command("modes")

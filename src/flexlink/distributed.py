@@ -30,18 +30,19 @@ import logging
 import math
 import os
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from .analyses.sweep import (SweepResult, batch_shape, build_variants, gather_variants, sweep,
-                             variants)
-from .errors import ModelError, Problem
+                             variant_warnings, variants)
+from .errors import FlexlinkValidityWarning, ModelError, Problem
 from .integrators.codes import TASK_FAILED, Code
 from .integrators.generalized_alpha import GeneralizedAlpha
 from .integrators.loop import step_count
-from .io.model_file import load_model
+from .io.model_file import load_model, load_monitors
 from .io.schema import INTEGRATOR_KEYS
 from .parameters import check_parameters
 
@@ -106,6 +107,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
         `flexlink.analyses.sweep.gather_variants`).
     """
     mech, _ = load_model(label, text=text)
+    monitors = load_monitors(label, text=text) if settings.get("monitors", True) else None
     n = len(indices)
     extra = max(pad_to - n, 0)
     vals = {k: list(np.asarray(v, dtype=float)) + [float(np.asarray(v)[-1])] * extra
@@ -113,11 +115,13 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
     res = sweep(mech, vals, t_end=settings["t_end"], dt=settings["dt"],
                 save_every=settings["save_every"], formulation=settings["formulation"],
                 integrator=_integrator(settings), grid="zip",
-                batch_size=max(pad_to, n))
+                batch_size=max(pad_to, n), monitors=None)
+    res.warnings = variant_warnings(res, monitors, only=range(n), emit=False)
     return {"indices": np.asarray(indices, dtype=np.int64), "t": res.t, "q": res.q[:n],
             "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
             "fail_t": res.failure_time[:n], "its": res.newton_iterations[:n],
-            "message": list(res.message[:n]), "pid": os.getpid()}
+            "message": list(res.message[:n]), "warnings": res.warnings[:n],
+            "pid": os.getpid()}
 
 
 def _worker_env() -> dict:
@@ -321,6 +325,10 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
     res = SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in names},
                       models=models, dt=settings["dt"],
                       integrator=_integrator(settings), **arrays)
+    for k, ws in enumerate(res.warnings):     # found on the workers: emitted here
+        for w in ws:
+            warnings.warn(f"variant {k}: {w['message']}", FlexlinkValidityWarning,
+                          stacklevel=2)
     message = arrays["message"]
     outs = {}
     if outputs:

@@ -250,3 +250,42 @@ def test_four_bar_driven_far_too_fast_warns():
     assert set(found[400.0]) == {"stress"} and found[400.0]["stress"].value > 5e8
     assert {"elastic_rotation", "stress"} <= set(found[1000.0])
     assert found[1000.0]["elastic_rotation"].value > 1.0
+
+
+# --- sweeps -------------------------------------------------------------------------------
+def test_sweep_runs_the_monitors_on_every_variant():
+    """Of a soft (EI 0.5) and a stiff (EI 500) elastic pendulum swept together, only the soft
+    variant warns; the findings reach SweepResult.warnings, the dataset and `flexlink sweep`
+    (and `flexlink sweep`: the next test)."""
+    mech = soft_pendulum()
+    with pytest.warns(fl.FlexlinkValidityWarning, match="variant 0 .*elastic rotation"):
+        res = fl.sweep(mech, {"arm.EI": [0.5, 500.0]}, t_end=0.4, dt=2e-3,
+                       integrator=RHO1)
+    assert res.ok.all()
+    assert {w["check"] for w in res.warnings[0]} >= {"elastic_rotation"}
+    assert res.warnings[1] == []
+    ds = res.to_dataset()
+    assert ds["validity_warnings"].values.tolist()[1] == 0
+    assert ds["validity_warnings"].values[0] >= 1
+    assert {w["variant"] for w in json.loads(ds.attrs["warnings"])} == {0}
+    # silent with monitors=None
+    assert fl.sweep(mech, {"arm.EI": [0.5]}, t_end=0.01, dt=2e-3,
+                    monitors=None).warnings == [[]]
+
+
+@pytest.mark.slow
+def test_flexlink_sweep_reports_validity_warnings_and_strict_fails(tmp_path):
+    """`flexlink sweep`: the summary names the variant that warned, the results file has the
+    findings, --strict fails with exit code 3."""
+    mech = soft_pendulum()
+    f = tmp_path / "soft.toml"
+    f.write_text(dumps_model(mech) + "\n[[analysis]]\ntype = \"transient\"\nt_end = 0.4\n"
+                 "dt = 2e-3\nrho_inf = 1.0\n")
+    out = tmp_path / "soft_sweep.nc"
+    runner = CliRunner()
+    args = ["sweep", str(f), "--values", "arm.EI=0.5,500", "-o", str(out), "--quiet"]
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    assert "validity warnings" in r.output and "variant 0: link 'arm'" in r.output
+    assert json.loads(load_results(out).attrs["warnings"])[0]["variant"] == 0
+    assert runner.invoke(app, args + ["--strict"]).exit_code == 3

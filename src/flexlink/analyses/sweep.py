@@ -15,6 +15,8 @@ fails stops alone, its states after the failure are NaN.
 from __future__ import annotations
 
 import itertools
+import json
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
@@ -23,12 +25,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._version import __version__
-from ..errors import ModelError, Problem, SimulationError
+from ..errors import FlexlinkValidityWarning, ModelError, Problem, SimulationError
 from ..integrators.codes import ASSEMBLY_FAILED, OK, describe, flag_meanings
 from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..integrators.loop import initial, run_steps, step_count
 from ..model.model import Model
 from ..parameters import check_parameters, with_parameters
+from ..results.monitors import Monitors, check_validity
 from ..results.solution import Solution
 from ..runtime import release_programs_if_needed
 from ..spec import Mechanism
@@ -85,7 +88,9 @@ class SweepResult:
         (and beyond a variant's own n_full / n_c when the sweep changes the mesh);
         code: (n_var,) result code (0 = completed; see `flexlink.integrators.codes.Code`); failure_time: (n_var,) [s]
         (NaN where completed); newton_iterations: (n_var, n_s − 1) per saved block;
-        models: the compiled Model of each variant; message: per-variant failure text.
+        models: the compiled Model of each variant; message: per-variant failure text;
+        warnings: per variant, the validity monitors' findings (a list of `ValidityWarning`
+        dicts, `ValidityWarning.as_dict`; empty lists where the monitors were off).
     """
 
     parameters: dict[str, np.ndarray]
@@ -102,6 +107,7 @@ class SweepResult:
     integrator: Any = None
     mechanisms: list = field(default_factory=list)
     message: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
 
     @property
     def n_variants(self) -> int:
@@ -164,7 +170,15 @@ class SweepResult:
                 if sol.t.size:
                     arr[k, :sol.t.size] = np.asarray(fn(sol), dtype=float)
             data[name] = (("variant", "time"), arr, {"long_name": name})
+        if self.warnings:
+            data["validity_warnings"] = (
+                "variant", np.asarray([len(w) for w in self.warnings], dtype=np.int32),
+                {"long_name": "number of validity warnings of the variant (the attribute "
+                              "warnings lists them)", "units": "1"})
         ds = xr.Dataset(data, coords=coords)
+        if self.warnings:
+            ds.attrs["warnings"] = json.dumps([dict(w, variant=k) for k, ws in
+                                               enumerate(self.warnings) for w in ws])
         if len({m.top.coord_names for m in self.models}) == 1:
             ds = ds.assign_coords(coordinate=("coordinate", list(model.top.coord_names)))
         ds.attrs.update({"title": f"flexlink sweep of {model.top.name}", "flexlink": __version__,
@@ -196,7 +210,8 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
           dt: float, formulation: str = "coupled", integrator: GeneralizedAlpha | None = None,
           t0: float = 0.0, save_every: int = 1, grid: str = "product", batch_size: int = 64,
           allow_redundant: bool = False,
-          progress: Callable[[int, int], None] | None = None) -> SweepResult:
+          progress: Callable[[int, int], None] | None = None,
+          monitors: Monitors | None = Monitors()) -> SweepResult:
     """Run every variant of `mechanism` given by `parameters` {path: values} (see
     `flexlink.parameters` for the paths) from t0 to t_end with step dt, in vmapped batches.
 
@@ -208,6 +223,9 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         batch_size: variants per vmapped batch (bounds memory; the last batch is padded, so
             every batch reuses one compiled program).
         progress: called as progress(finished variants, total) after each batch.
+        monitors: the validity monitors evaluated on every variant, as for `simulate`
+            (`flexlink.results.monitors`; None: no checks); the findings are
+            `SweepResult.warnings`, emitted as one `FlexlinkValidityWarning` per variant.
     Returns:
         A `SweepResult`. Raises `ModelError` (every bad variant listed) if a variant's values
         are invalid, before anything runs.
@@ -253,8 +271,36 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
                                                                              + 1), dt,
                              max(m.top.n_full for m in models),
                              max(m.top.n_constraints for m in models))
-    return SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in parameters},
-                       models=models, dt=dt, integrator=integ, mechanisms=mechs, **arrays)
+    arrays.pop("warnings")
+    res = SweepResult(parameters={n: np.asarray([v[n] for v in vs]) for n in parameters},
+                      models=models, dt=dt, integrator=integ, mechanisms=mechs, **arrays)
+    res.warnings = variant_warnings(res, monitors)
+    return res
+
+
+def variant_warnings(res: SweepResult, monitors: Monitors | None, only=None,
+                     emit: bool = True) -> list[list[dict]]:
+    """The validity monitors' findings (`ValidityWarning.as_dict`) of every variant of a
+    sweep that has states, each a list (empty: nothing found, monitors None, or k not in
+    `only`, an iterable of variant indices: None = all); with `emit`, each finding is also
+    emitted as a `FlexlinkValidityWarning` naming the variant."""
+    out: list[list[dict]] = []
+    keep = set(range(res.n_variants)) if only is None else set(only)
+    for k in range(res.n_variants):
+        sol = res.solution(k) if monitors is not None and k in keep else None
+        if sol is None or sol.t.size < 2:
+            out.append([])
+            continue
+        found = check_validity(sol, monitors).warnings
+        for w in found if emit else ():
+            warnings.warn(f"variant {k} ({_values_text(res.values(k))}): {w.message}",
+                          FlexlinkValidityWarning, stacklevel=3)
+        out.append([w.as_dict() for w in found])
+    return out
+
+
+def _values_text(values: Mapping[str, float]) -> str:
+    return ", ".join(f"{n} = {v:g}" for n, v in values.items())
 
 
 class _Part(dict):
@@ -281,7 +327,8 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
     message). A part without states (a failed assembly or task) gives NaN states.
 
     parts: mappings with "indices" and "code" (n,), optional "fail_t" (n,), "message" (n,),
-    and the states "q", "qd", "qdd", "lam" (n, n_s, ·) and "its" (n, n_s − 1)."""
+    and the states "q", "qd", "qdd", "lam" (n, n_s, ·) and "its" (n, n_s − 1), optional
+    "warnings" (n,) lists of validity findings."""
     n_s = t.size
     arr = {k: np.full((n_var, n_s, w), np.nan)
            for k, w in (("q", n_full), ("qd", n_full), ("qdd", n_full), ("lam", n_c))}
@@ -289,6 +336,7 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
     fail_t = np.full(n_var, np.nan)
     its = np.zeros((n_var, max(n_s - 1, 0)), dtype=np.int64)
     message = [""] * n_var
+    found: list = [[] for _ in range(n_var)]
     for part in parts:
         ix = np.asarray(part["indices"], dtype=np.int64)
         for k in arr:
@@ -301,13 +349,16 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
             fail_t[ix] = np.where(np.asarray(part["code"]) != OK, part["fail_t"], np.nan)
         for j, k in enumerate(ix):
             message[k] = part.get("message", [""] * ix.size)[j]
+            if "warnings" in part:
+                found[k] = list(part["warnings"][j])
     # NaN after a failure: the states up to the last completed step stay
     for k in np.nonzero(code != OK)[0]:
         bad = t > fail_t[k] - 0.5 * dt if np.isfinite(fail_t[k]) else np.ones(n_s, bool)
         for a in arr.values():
             a[k, bad] = np.nan
     return {"t": t, "q": arr["q"], "qd": arr["qd"], "qdd": arr["qdd"], "lam": arr["lam"],
-            "code": code, "failure_time": fail_t, "newton_iterations": its, "message": message}
+            "code": code, "failure_time": fail_t, "newton_iterations": its, "message": message,
+            "warnings": found}
 
 
 def _run_variants(models, ks, starts, integ, t0, dt, n_steps, save_every, allow_redundant):

@@ -3,16 +3,18 @@
 `flexlink.distributed.sweep_file`."""
 from __future__ import annotations
 
+import json
 import math
 import re
 import time
+import warnings
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from ..distributed import plan_sweep, sweep_file
-from ..errors import ModelError, Problem
+from ..errors import FlexlinkValidityWarning, ModelError, Problem
 from ..integrators.codes import describe
 from .netcdf import write_results
 from .runner import EXIT_FAILED, EXIT_INPUT, EXIT_OK, print_problems
@@ -111,13 +113,14 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                       values: Sequence[str] = (), *, grid: str = "product", output=None,
                       batch_size: int = 64, t_end: float | None = None,
                       scheduler: str | None = None, workers: int | None = None,
-                      quiet: bool = False) -> int:
+                      quiet: bool = False, strict: bool = False) -> int:
     """What `flexlink sweep` does: parse the items, run `sweep_file` with a rich progress bar
     counting finished variants, write the Dataset atomically (`write_results`) and print a
     summary (variants, completed / failed with their codes, wall time, variant-steps/s).
 
     Returns the exit code: 0 every variant completed; 2 bad input (every problem listed with
-    its fix, nothing run); 3 some variants failed (the results are still written)."""
+    its fix, nothing run); 3 some variants failed, or (strict) a validity monitor warned on a
+    variant (the results are still written)."""
 
     path = Path(model_file)
     out = Path(output) if output is not None else Path(f"{path.stem}_sweep.nc")
@@ -149,8 +152,10 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
     prog = None
     try:
         if quiet:
-            ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
-                            stats=stats)
+            with warnings.catch_warnings():     # the summary prints them
+                warnings.simplefilter("ignore", FlexlinkValidityWarning)
+                ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
+                                stats=stats)
         else:
             from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                        TimeElapsedColumn)
@@ -167,8 +172,10 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                     prog.update(task, completed=done, total=total, description="simulating",
                                 rate=f"{done / max(el, 1e-9):.3g}/s")
 
-                ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
-                                progress=cb, stats=stats)
+                with warnings.catch_warnings():     # the summary prints them
+                    warnings.simplefilter("ignore", FlexlinkValidityWarning)
+                    ds = sweep_file(path, plan=plan, scheduler=scheduler, workers=workers,
+                                    progress=cb, stats=stats)
     except ModelError as exc:
         print_problems(console, path, exc.problems)
         return EXIT_INPUT
@@ -189,4 +196,20 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                   f"({stats['variant_steps_per_s']:,.0f} variant-steps/s incl. compile)",
                   markup=False)
     console.print(f"  results: {p}", markup=False)
+    found = json.loads(ds.attrs.get("warnings", "[]"))
+    if found:
+        ks = sorted({w["variant"] for w in found})
+        shown = ", ".join(str(k) for k in ks[:20]) + (", ..." if len(ks) > 20 else "")
+        console.print(f"  validity warnings: {len(found)} on {len(ks)} variant(s): {shown}",
+                      style="yellow", markup=False)
+        for w in found[:5]:
+            console.print(f"    variant {w['variant']}: {w['message']}", style="yellow",
+                          markup=False)
+        if len(found) > 5:
+            console.print(f"    ... {len(found) - 5} more in the results file's attribute "
+                          "'warnings'", markup=False)
+        if strict:
+            console.print("  FAILED (--strict): validity warnings; the results are written",
+                          style="bold red", markup=False)
+            return EXIT_FAILED
     return EXIT_OK if n_ok == code.size else EXIT_FAILED
