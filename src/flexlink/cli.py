@@ -244,9 +244,20 @@ def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
                                           "linearize about (default 0)"),
               formulation: Optional[str] = typer.Option(None, "--formulation",
                                                         help="coupled | simplified | linear | "
-                                                        "rigid")):
+                                                        "rigid"),
+              output: Optional[Path] = typer.Option(None, "-o", "--output", help="modes file "
+                                                    "(NetCDF: frequencies, damping ratios, "
+                                                    "mode shapes), written atomically"),
+              mode: int = typer.Option(1, "--mode", help="the mode drawn by --picture and "
+                                       "--animate (1 = lowest)"),
+              picture: Optional[Path] = typer.Option(None, "--picture", help="draw the mode "
+                                                     "shape at its largest displacement "
+                                                     "(.png, .svg or .pdf)"),
+              animate: Optional[Path] = typer.Option(None, "--animate", help="animate one "
+                                                     "period of the mode (.gif or .mp4)")):
     """Natural frequencies [rad/s and Hz] and damping ratios linearized about the static (or
-    steady spinning) equilibrium of a model file."""
+    steady spinning) equilibrium of a model file; mode shapes to a file, a picture or an
+    animation."""
     from .analyses.modes import modes
     from .errors import FlexlinkError
     from .io.runner import load_checked, print_modes
@@ -270,6 +281,37 @@ def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(3 if not isinstance(exc, ValueError) else 2)
     print_modes(con, res)
+    if output is not None:
+        from .io.netcdf import write_results
+        from .results.modal import modes_dataset
+
+        p = write_results(modes_dataset(res, model, model_file=str(model_file)), output)
+        con.print(f"  modes file: {p}", markup=False)
+    if picture is not None or animate is not None:
+        if not 1 <= mode <= res.n_modes:
+            typer.echo(f"error: --mode must be 1..{res.n_modes}, got {mode}", err=True)
+            raise typer.Exit(2)
+        from .results.dataset import to_dataset
+        from .results.modal import mode_solution
+
+        sol = mode_solution(res, model, mode - 1)
+        ds = to_dataset(sol, mech, stresses=False, analysis=f"mode {mode}", loads=False)
+        ds.attrs["title"] = (f"mode {mode}: ω = {float(res.frequencies[mode - 1]):.6g} rad/s "
+                             f"(amplitude {sol.extra['amplitude']:.3g})")
+        try:
+            if picture is not None:
+                from .viz.plots import snapshot
+
+                snapshot(ds, picture, time=float(sol.t[(sol.t.size - 1) // 4]))
+                con.print(f"  picture: {picture}", markup=False)
+            if animate is not None:
+                from .viz.animate import animate as _animate
+
+                _animate(ds, animate)
+                con.print(f"  animation: {animate}", markup=False)
+        except ValueError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2)
 
 
 @app.command()

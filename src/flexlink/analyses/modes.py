@@ -1,8 +1,22 @@
 """Linearized modes about an equilibrium (static, or steady with drives at constant speed).
 
 M δq̈ + (C + G) δq̇ + K δq = 0 with M, C + G (damping + gyroscopic), K (elastic + geometric +
-centrifugal) the exact tangents of Kane's residual; loop constraints are eliminated with a null
-space of the constraint Jacobian.
+centrifugal) the exact tangents of Kane's residual (eq 25); loop constraints are eliminated with
+a null space N of the constraint Jacobian (δq = N η).
+
+Two problems are solved and kept together row by row:
+
+- the undamped one, K φ = ω₀² M φ (symmetric parts; ω₀² < 0: statically unstable), which gives
+  the rows, their shapes φ (mass-normalized) and ω₀;
+- with `gyroscopic` and C + G ≠ 0, the quadratic one, (s² M + s (C + G) + K) ψ = 0, solved as a
+  first-order eigenproblem. Each of its roots is paired with the undamped row whose shape it
+  matches best (the modal assurance criterion, MAC, maximized over all rows at once by
+  `scipy.optimize.linear_sum_assignment`): a complex pair s = −ζω ± iω_d gives the row's natural
+  frequency ω = |s|, damped frequency ω_d and ζ; an overdamped mode gives two real roots s₁, s₂
+  on one row: ω = √(s₁ s₂), ζ = −(s₁ + s₂)/(2ω) > 1, ω_d = 0.
+
+ζ is set to 0 below what the eigenvalues resolve (|Re s| under ~1e3 ε ‖A‖: an undamped
+gyroscopic system gives round-off of either sign, not damping).
 """
 from __future__ import annotations
 
@@ -12,24 +26,35 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
+from ..errors import Remedy, SimulationError
 from ..kane.constraints import constraint_jacobian
 from ..kane.residual import tangent
 from ..model.model import Model
-from .static import solve_static
 from ..runtime import release_programs_if_needed
+from .static import solve_static
 
 
 @dataclass
 class ModalResult:
-    """Modes sorted by frequency.
+    """Modes, one row each, sorted by natural frequency (of the undamped problem without
+    gyroscopic terms; of the full problem with them).
 
-    frequencies: ω [rad/s] (n_modes,); NaN where the mode is unstable (see `omega_squared`).
-    omega_squared: ω² [rad²/s²] of the undamped, non-gyroscopic problem K x = ω² M x
-        (negative: the state is statically unstable, the frequency is imaginary).
-    damping_ratio: ζ per mode (with gyroscopic/damping terms; 0 without).
-    shapes: (n_full, n_modes) mode shapes in full coordinates (zero on prescribed ones).
+    frequencies: natural frequency ω [rad/s] of each row (|s| of the full problem, ω₀ without
+        gyroscopic/damping terms); NaN where the row is unstable.
+    omega_squared: ω₀² [rad²/s²] of the row's undamped mode K φ = ω₀² M φ (negative:
+        statically unstable).
+    undamped_frequencies: ω₀ [rad/s] (NaN where ω₀² < 0).
+    damped_frequencies: ω_d [rad/s] (Im s; 0 for an overdamped row).
+    damping_ratio: ζ [-] (0 below the resolution of the eigenvalues; > 1 overdamped).
+    shapes: (n_full, n_modes) the undamped mode shapes φ in full coordinates (zero on
+        prescribed ones), mass-normalized (φᵀ M φ = 1).
+    complex_shapes: (n_full, n_modes) the displacement part of the full problem's ψ paired
+        with each row (None without gyroscopic/damping terms).
     M, C, K: the matrices (free coordinates, constraints eliminated).
+    q: (n_full,) the state linearized about; equilibrium: what that state is, in words.
+    gyroscopic: whether the velocity terms were included.
     """
 
     frequencies: np.ndarray
@@ -39,71 +64,168 @@ class ModalResult:
     M: np.ndarray
     C: np.ndarray
     K: np.ndarray
+    undamped_frequencies: np.ndarray | None = None
+    damped_frequencies: np.ndarray | None = None
+    complex_shapes: np.ndarray | None = None
+    q: np.ndarray | None = None
+    equilibrium: str = ""
+    gyroscopic: bool = True
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.frequencies.size)
 
 
 @eqx.filter_jit
+def _tangent(model, q, qd, t, weights):
+    """One compiled program for the three matrices: cK K + cC C + cM M at (q, q̇, t)."""
+    return tangent(model, q, qd, jnp.zeros_like(q), t, weights[0], weights[1], weights[2])
+
+
+@eqx.filter_jit
+def _gamma(model, q):
+    return constraint_jacobian(model, q)
+
+
 def _matrices(model, q, qd, t):
-    zero = jnp.zeros_like(q)
-    m = tangent(model, q, qd, zero, t, 0.0, 0.0, 1.0)
-    c = tangent(model, q, qd, zero, t, 0.0, 1.0, 0.0)
-    k = tangent(model, q, qd, zero, t, 1.0, 0.0, 0.0)
-    return m, c, k, constraint_jacobian(model, q)
+    args = (model, jnp.asarray(q), jnp.asarray(qd), jnp.asarray(t, dtype=float))
+    m, c, k = (np.asarray(_tangent(*args, jnp.asarray(w, dtype=float)))
+               for w in ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)))
+    return m, c, k, np.asarray(_gamma(model, jnp.asarray(q)))
+
+
+def mac(a, b, M=None) -> np.ndarray:
+    """Modal assurance criterion between two sets of shapes (columns of a (n, p) and b (n, r),
+    real or complex): |aᵢᴴ W bⱼ|² / ((aᵢᴴ W aᵢ)(bⱼᴴ W bⱼ)), W = M (default identity). 1: the
+    same shape up to scale, 0: orthogonal. Returns (p, r)."""
+    a, b = np.atleast_2d(np.asarray(a)), np.atleast_2d(np.asarray(b))
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"shapes of different length: {a.shape[0]} and {b.shape[0]} "
+                         "coordinates (compare modes of the same model)")
+    w = np.eye(a.shape[0]) if M is None else np.asarray(M)
+    cross = np.abs(a.conj().T @ w @ b) ** 2
+    na = np.real(np.einsum("ip,ij,jp->p", a.conj(), w, a))
+    nb = np.real(np.einsum("ir,ij,jr->r", b.conj(), w, b))
+    return cross / np.maximum(np.outer(na, nb), 1e-300)
+
+
+def _pair(phi, mr, s, psi, tol_re):
+    """Rows of the full problem's roots s (first-order eigenvalues with their displacement
+    parts psi) matched to the undamped shapes phi: (ω, ω_d, ζ, unstable, ψ per row)."""
+    n = phi.shape[1]
+    scale = 1.0 + np.abs(s)
+    cplx = np.nonzero(s.imag > 1e-9 * scale)[0]
+    real = np.nonzero(np.abs(s.imag) <= 1e-9 * scale)[0]
+    w, wd, zeta = np.full(n, np.nan), np.zeros(n), np.zeros(n)
+    unstable = np.zeros(n, dtype=bool)
+    shapes = np.zeros((psi.shape[0], n), dtype=complex)
+    m = mac(phi, psi, mr)
+    taken = np.zeros(n, dtype=bool)
+    if cplx.size:
+        rows, cols = scipy.optimize.linear_sum_assignment(-m[:, cplx])
+        for r, c in zip(rows, cplx[cols]):
+            w[r], wd[r] = abs(s[c]), s[c].imag
+            zeta[r] = -s[c].real / abs(s[c]) if abs(s[c].real) > tol_re else 0.0
+            unstable[r] = s[c].real > tol_re
+            shapes[:, r] = psi[:, c]
+            taken[r] = True
+    free_rows = np.nonzero(~taken)[0]
+    if free_rows.size and real.size:
+        # every remaining row takes (up to) two real roots: an overdamped pair
+        dup = np.repeat(free_rows, 2)
+        rows, cols = scipy.optimize.linear_sum_assignment(-m[np.ix_(dup, real)])
+        got: dict[int, list[int]] = {}
+        for r, c in zip(dup[rows], real[cols]):
+            got.setdefault(int(r), []).append(int(c))
+        for r, cs in got.items():
+            roots = np.sort(s[cs].real)
+            shapes[:, r] = psi[:, cs[0]]
+            unstable[r] = bool(np.any(roots > tol_re))
+            if len(roots) == 2 and np.all(roots < -tol_re):
+                w[r] = np.sqrt(roots[0] * roots[1])
+                zeta[r] = -(roots[0] + roots[1]) / (2.0 * w[r])
+            else:                        # a rigid-body (zero) mode, or a single root
+                w[r] = float(np.min(np.abs(roots)))
+                zeta[r] = 0.0
+    return w, wd, zeta, unstable, shapes
+
+
+def _equilibrium(model: Model, t: float):
+    """The state to linearize about: `solve_static` at t, refused with a clear message where
+    the model has no equilibrium."""
+    try:
+        st = solve_static(model, t)
+    except SimulationError as exc:
+        raise SimulationError(
+            f"modes need an equilibrium to linearize about, and none was found at t = {t:g} s "
+            f"({exc.args[0] if exc.args else exc})", time=t,
+            remedies=[Remedy("a free joint with nothing to hold it under a load (a mechanism "
+                             "that moves on its own) has no equilibrium: hold it with a drive or "
+                             "a spring (joint_load stiffness), or remove the load"),
+                      Remedy("or linearize about a state you choose: "
+                             "flexlink.modes(model, q=...)")]) from None
+    spinning = any(abs(float(v)) > 0 for v in np.asarray(st.qd)[list(model.top.prescribed)])
+    what = (f"steady state at t = {t:g} s with the drives at their speed (rotating frame)"
+            if spinning else f"static equilibrium at t = {t:g} s")
+    return st.q, st.qd, (f"{what}: solve_static, {st.iterations} Newton iterations, residual "
+                         f"{st.residual:.2e}")
 
 
 def modes(model: Model, t: float = 0.0, *, q=None, gyroscopic: bool = True,
           n_modes: int | None = None) -> ModalResult:
-    """Natural frequencies and mode shapes linearized about the equilibrium at time t.
+    """Natural frequencies, damping ratios and mode shapes linearized about the equilibrium at
+    time t (module doc).
 
     Args:
         model: compiled model (drives at constant speed give the steady rotating state).
         t: time [s] of the drive state; q: state (n_full,) to linearize about (default: the
-            equilibrium from `solve_static`).
-        gyroscopic: include the velocity-proportional (Coriolis and damping) terms; without
-            them the frequencies are those of K x = ω² M x.
+            equilibrium from `solve_static`; refused with a `SimulationError` where there is
+            none).
+        gyroscopic: include the velocity-proportional (Coriolis, gyroscopic and damping) terms;
+            without them the frequencies are those of K φ = ω² M φ.
         n_modes: keep the lowest n_modes (default all).
     Returns:
-        `ModalResult`.
+        `ModalResult`, one row per mode.
     """
     release_programs_if_needed()
     if q is None:
-        st = solve_static(model, t)
-        q, qd = st.q, st.qd
+        q, qd, what = _equilibrium(model, t)
     else:
-        qd = np.asarray(model.p.qd0) * 0
+        q = np.asarray(q, dtype=float)
+        qd = np.zeros_like(q)
+        what = f"the given state at t = {t:g} s (speeds zero)"
     free = np.asarray(model.top.free)
-    m, c, k, gam = (np.asarray(x) for x in _matrices(model, jnp.asarray(q), jnp.asarray(qd),
-                                                      jnp.asarray(t, dtype=float)))
+    m, c, k, gam = _matrices(model, q, qd, t)
     m, c, k = m[free], c[free], k[free]
-    if model.top.n_constraints:
-        nsp = scipy.linalg.null_space(gam[:, free])
-    else:
-        nsp = np.eye(free.size)
+    nsp = (scipy.linalg.null_space(gam[:, free]) if model.top.n_constraints
+           else np.eye(free.size))
     mr, cr, kr = (nsp.T @ x @ nsp for x in (m, c, k))
-    ks = 0.5 * (kr + kr.T)
-    w2, vecs = scipy.linalg.eigh(ks, 0.5 * (mr + mr.T))
+    ms = 0.5 * (mr + mr.T)
+    w2, phi = scipy.linalg.eigh(0.5 * (kr + kr.T), ms)      # φᵀ M φ = 1
+    w0 = np.where(w2 >= 0, np.sqrt(np.abs(w2)), np.nan)
+    n = mr.shape[0]
     if gyroscopic and np.any(cr != 0):
-        n = mr.shape[0]
         a = np.block([[np.zeros((n, n)), np.eye(n)],
                       [-np.linalg.solve(mr, kr), -np.linalg.solve(mr, cr)]])
         s, sv = scipy.linalg.eig(a)
-        keep = s.imag >= -1e-9 * (1 + np.abs(s))
-        s, sv = s[keep], sv[:n, keep]
-        order = np.argsort(np.abs(s))
-        s, sv = s[order], sv[:, order]
-        freq = np.abs(s)
-        zeta = np.where(freq > 0, -s.real / np.maximum(freq, 1e-300), 0.0)
-        unstable = s.real > 1e-9 * (1 + freq)
+        tol_re = 1e3 * np.finfo(float).eps * np.linalg.norm(a, 2)
+        freq, wd, zeta, unstable, psi = _pair(phi, ms, s, sv[:n], tol_re)
+        order = np.argsort(freq)
         freq = np.where(unstable, np.nan, freq)
-        shapes_r = np.real(sv)
-        # one entry per conjugate pair
-        if freq.size > n:
-            freq, zeta, shapes_r = freq[:n], zeta[:n], shapes_r[:, :n]
+        cshapes = psi
     else:
-        freq = np.where(w2 >= 0, np.sqrt(np.abs(w2)), np.nan)
-        zeta = np.zeros_like(freq)
-        shapes_r = vecs
-    shapes = np.zeros((model.top.n_full, shapes_r.shape[1]))
-    shapes[free] = nsp @ shapes_r
-    if n_modes is not None:
-        freq, zeta, shapes, w2 = freq[:n_modes], zeta[:n_modes], shapes[:, :n_modes], w2[:n_modes]
-    return ModalResult(freq, w2, zeta, shapes, mr, cr, kr)
+        order = np.arange(n)
+        freq, wd, zeta, cshapes = w0.copy(), w0.copy(), np.zeros(n), None
+    pick = order if n_modes is None else order[:n_modes]
+
+    def full(x):
+        out = np.zeros((model.top.n_full, x.shape[1]), dtype=x.dtype)
+        out[free] = nsp @ x
+        return out
+
+    return ModalResult(frequencies=freq[pick], omega_squared=w2[pick],
+                       damping_ratio=zeta[pick], shapes=full(phi[:, pick]), M=mr, C=cr, K=kr,
+                       undamped_frequencies=w0[pick], damped_frequencies=wd[pick],
+                       complex_shapes=None if cshapes is None else full(cshapes[:, pick]),
+                       q=np.asarray(q), equilibrium=what,
+                       gyroscopic=bool(gyroscopic and np.any(cr != 0)))

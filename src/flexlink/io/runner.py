@@ -188,18 +188,36 @@ def _tips_static(console, st, ds):
                       f"{uy:+.6e} m", markup=False)
 
 
+def _zeta_text(z: float) -> str:
+    if math.isnan(z):
+        return ""
+    if z == 0.0:
+        return "0"
+    return f"{z:.3g}" + (" (overdamped)" if z > 1.0 else "")
+
+
 def print_modes(console, res, n=None):
-    """Print the modes of a `ModalResult` as a table (the first n, default all)."""
+    """Print the modes of a `ModalResult` as a table (the first n, default all): per row the
+    natural frequency ω [rad/s] and f [Hz], ζ, the damped frequency ω_d and the undamped ω₀ of
+    the same mode (K φ = ω₀² M φ), and the equilibrium they are linearized about."""
     from rich.table import Table
 
-    tab = Table("mode", "ω [rad/s]", "f [Hz]", "ζ", "ω² (K x = ω² M x)")
-    k = len(res.frequencies) if n is None else min(n, len(res.frequencies))
+    if res.equilibrium:
+        console.print(f"  linearized about the {res.equilibrium}", markup=False)
+    tab = Table("mode", "ω [rad/s]", "f [Hz]", "ζ", "ω_d [rad/s]", "ω₀ undamped [rad/s]")
+    k = res.n_modes if n is None else min(n, res.n_modes)
+    w0 = res.undamped_frequencies if res.undamped_frequencies is not None else \
+        np.sqrt(np.maximum(res.omega_squared, 0.0))
+    wd = res.damped_frequencies if res.damped_frequencies is not None else res.frequencies
     for i in range(k):
         w = float(res.frequencies[i])
+        w0i = float(w0[i])
         tab.add_row(str(i + 1), "unstable" if math.isnan(w) else f"{w:.6g}",
                     "" if math.isnan(w) else f"{w / (2 * math.pi):.6g}",
-                    f"{float(res.damping_ratio[i]):.3g}",
-                    f"{float(res.omega_squared[i]):.6g}" if i < len(res.omega_squared) else "")
+                    _zeta_text(float(res.damping_ratio[i])),
+                    "" if math.isnan(w) else f"{float(wd[i]):.6g}",
+                    f"imaginary (ω₀² = {float(res.omega_squared[i]):.4g})" if math.isnan(w0i)
+                    else f"{w0i:.6g}")
     console.print(tab)
 
 
@@ -291,9 +309,12 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
                               f"{st.residual:.3e}", markup=False)
                 _tips_static(console, st, ds)
             else:
+                from ..results.modal import modes_dataset
+
                 res = modes(model, a.t, gyroscopic=a.gyroscopic, n_modes=a.n_modes)
                 print_modes(console, res)
-                continue
+                ds = modes_dataset(res, model, model_file=str(path))
+                ds.attrs["analysis"] = key
         except (SimulationError, FlexlinkError) as exc:
             console.print(f"  FAILED: {exc}", style="bold red", markup=False)
             code = EXIT_FAILED

@@ -150,7 +150,7 @@ def file_sha256(path) -> str:
 
 def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                model_toml: str | None = None, stresses: bool = True,
-               analysis: str | None = None):
+               analysis: str | None = None, loads: bool = True):
     """Convert a `Solution` (or a `StaticSolution`: one time) to an `xarray.Dataset`.
 
     Args:
@@ -162,6 +162,8 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
             attribute ``model_toml``; `flexlink.io.model_file.dumps_model`).
         stresses: add the section forces and fibre stresses of every elastic link.
         analysis: name for the `analysis` attribute (default 'transient' or 'static').
+        loads: add the joint loads', force elements' and joints' reaction histories (off for
+            states that are not a solution of the equations of motion, e.g. a drawn mode).
     """
     import xarray as xr
 
@@ -208,13 +210,15 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                 dv[f"{jt.name}_drive_power"] = da(tau * np.asarray(sol.qd[:, c]), ("time",),
                                                   "W", f"power delivered by the drive of "
                                                   f"joint {jt.name}")
-    for name, (v, u, long) in load_histories(model, t, q, jnp.asarray(sol.qd)).items():
+    for name, (v, u, long) in (load_histories(model, t, q, jnp.asarray(sol.qd)).items()
+                               if loads else ()):
         dv[name] = da(v, ("time",), u, long)
     for name, (v, long) in energy_histories(sol, t).items():
         dv[name] = da(v, ("time",), "J", long)
-    for name, (v, u, long) in reaction_histories(model, t, q, jnp.asarray(sol.qd),
-                                                 jnp.asarray(sol.qdd),
-                                                 jnp.asarray(sol.lam)).items():
+    for name, (v, u, long) in (reaction_histories(model, t, q, jnp.asarray(sol.qd),
+                                                  jnp.asarray(sol.qdd),
+                                                  jnp.asarray(sol.lam)).items()
+                               if loads else ()):
         dv[name] = da(v, ("time",), u, long)
 
     for lt in top.links:
