@@ -35,6 +35,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from .analyses.initial_state import check_initial
 from .analyses.sweep import (SweepResult, batch_shape, build_variants, gather_variants, sweep,
                              variants)
 from .errors import ModelError, Problem
@@ -81,7 +82,7 @@ def _settings(a, t_end: float | None) -> dict:
         raise ModelError([Problem("--t-end", f"t_end = {te} s is shorter than dt = {a.dt} s",
                                   "give a longer end time")])
     return {"t_end": float(te), "dt": float(a.dt), "save_every": int(a.save_every),
-            "rho_inf": float(a.rho_inf), "formulation": a.formulation,
+            "rho_inf": float(a.rho_inf), "formulation": a.formulation, "initial": a.initial,
             "integrator": {k: getattr(a, k) for k in INTEGRATOR_KEYS}}
 
 
@@ -98,7 +99,8 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
     Args:
         text, label: the model file's content and its name.
         indices: (n,) the variants' global indices; values: {path: (n,) values} of them.
-        settings: t_end, dt [s], save_every, rho_inf, formulation of the transient analysis.
+        settings: t_end, dt [s], save_every, rho_inf, formulation, initial of the transient
+            analysis.
         pad_to: run this many variants in the batch (copies of the last one fill it).
     Returns:
         {"indices", "t", "q", "qd", "qdd", "lam", "code", "fail_t", "its", "message", "pid"}
@@ -113,6 +115,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
     res = sweep(mech, vals, t_end=settings["t_end"], dt=settings["dt"],
                 save_every=settings["save_every"], formulation=settings["formulation"],
                 integrator=_integrator(settings), grid="zip",
+                initial=settings.get("initial", "undeformed"),
                 batch_size=max(pad_to, n))
     return {"indices": np.asarray(indices, dtype=np.int64), "t": res.t, "q": res.q[:n],
             "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
@@ -182,6 +185,7 @@ def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "prod
                                   "give every parameter at least one value")])
     # every variant's values checked and its model built here, before anything runs
     models = build_variants(mech, vs, settings["formulation"])[1]
+    check_initial(models[0], settings["initial"])     # "steady" with loops: refused here
     n_var = len(vs)
     names = list(params)
     chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]
@@ -334,7 +338,8 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
     wall = time.perf_counter() - t_start
     ds.attrs.update({"model_file": str(label), "analysis": plan.analysis,
                      "t_end": settings["t_end"], "grid": plan.grid, "batch_size": plan.batch_size, "n_chunks": len(chunks),
-                     "formulation": settings["formulation"]})
+                     "formulation": settings["formulation"],
+                     "initial": settings.get("initial", "undeformed")})
     if stats is not None:
         stats.update({"n_variants": n_var, "n_chunks": len(chunks), "n_steps": n_steps,
                       "wall_s": wall, "variant_steps_per_s": n_var * n_steps / max(wall, 1e-9),

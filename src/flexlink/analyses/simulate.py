@@ -11,7 +11,8 @@ from ..errors import ModelError, Problem, Remedy, SimulationError
 from ..integrators.adjoint import NoAdjoint
 from ..integrators.codes import LOCKED, NON_FINITE, OK, Code
 from ..integrators.generalized_alpha import GeneralizedAlpha
-from ..integrators.loop import initial, run_steps, step_count
+from ..integrators.loop import initial as initial_state_of
+from ..integrators.loop import run_steps, step_count
 from ..integrators.loop import trajectory as _trajectory
 from ..integrators.state import initial_state
 from ..model.model import Model
@@ -20,6 +21,7 @@ from ..results.solution import Solution
 from ..runtime import release_programs_if_needed
 from .assembly import assemble as _assemble
 from .assembly import check_redundancy, dependent_joints
+from .initial_state import check_initial, equilibrium_start
 
 
 def check_settings(t0, t_end, dt, save_every):
@@ -38,14 +40,20 @@ def check_settings(t0, t_end, dt, save_every):
         raise ModelError(problems)
 
 
-def start(model: Model, t0: float, q0, qd0, *, assemble: bool, allow_redundant: bool):
+def start(model: Model, t0: float, q0, qd0, *, assemble: bool, allow_redundant: bool,
+          initial: str = "undeformed"):
     """The start of a run: (q0, q̇0) with the loops closed (when `assemble`) and checked for
-    redundancy (unless `allow_redundant`); numpy or jax arrays (n_full,) each."""
+    redundancy (unless `allow_redundant`), then moved to the equilibrium `initial` ("undeformed":
+    unchanged, "static", "steady": `flexlink.analyses.initial_state`); numpy or jax arrays
+    (n_full,) each."""
+    check_initial(model, initial)
     if model.top.n_constraints:
         if assemble:
             q0, qd0 = (jnp.asarray(x) for x in _assemble(model, t0, q0, qd0))
         if not allow_redundant:
             check_redundancy(model, q0)
+    if initial != "undeformed":
+        q0, qd0 = (jnp.asarray(x) for x in equilibrium_start(model, t0, q0, qd0, initial))
     return q0, qd0
 
 
@@ -82,7 +90,8 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
              t0: float = 0.0, q0=None, qd0=None, save_every: int = 1, chunks: int = 1,
              progress: Callable[[float, int], None] | None = None,
              raise_on_failure: bool = True, assemble: bool = True,
-             allow_redundant: bool = False, monitors: Monitors | None = Monitors()) -> Solution:
+             allow_redundant: bool = False, monitors: Monitors | None = Monitors(),
+             initial: str = "undeformed") -> Solution:
     """Integrate the equations of motion from t0 to t_end with step dt.
 
     Args:
@@ -103,6 +112,14 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
         monitors: thresholds of the validity monitors evaluated after the run
             (`flexlink.results.monitors.Monitors`; None: no checks). Their findings are
             ``sol.warnings`` and are also emitted as `FlexlinkValidityWarning`s.
+        initial: where the run starts (`flexlink.analyses.initial_state`): "undeformed" (the
+            default: the elastic coordinates as given in q0, zero for straight unstressed
+            links), "static" (elastic coordinates and the loops' dependent joint coordinates in
+            static equilibrium under gravity and the loads at t0, the independent joint
+            coordinates held at their initial values) or "steady" (open chains: the elastic
+            coordinates in relative equilibrium at the initial speeds, e.g. a beam spinning at
+            constant speed in its centrifugally stretched state). Elastic speeds start at zero
+            for "static" and "steady".
     Returns:
         A `Solution` with the saved states (the initial state first), its validity warnings
         and energy balance.
@@ -113,15 +130,16 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     n_steps = step_count(t0, t_end, dt, save_every)
     q0 = model.p.q0 if q0 is None else jnp.asarray(q0, dtype=float)
     qd0 = model.p.qd0 if qd0 is None else jnp.asarray(qd0, dtype=float)
-    q0, qd0 = start(model, t0, q0, qd0, assemble=assemble, allow_redundant=allow_redundant)
-    st = initial(model, integ, jnp.asarray(t0, dtype=float), q0, qd0)
+    q0, qd0 = start(model, t0, q0, qd0, assemble=assemble, allow_redundant=allow_redundant,
+                    initial=initial)
+    st = initial_state_of(model, integ, jnp.asarray(t0, dtype=float), q0, qd0)
     lock_check = model.top.n_constraints > 0 and not allow_redundant
     run = run_steps(model, integ, st, dt=dt, n_steps=n_steps, save_every=save_every,
                     lock_check=lock_check, chunks=chunks, progress=progress)
     carry = run.carry
     sol = Solution(model=model, t=run.t, q=run.q, qd=run.qd, qdd=run.qdd, lam=run.lam,
                    newton_iterations=run.its, steps=run.steps, dt=dt, code=int(carry.code),
-                   integrator=integ, retried=run.retried)
+                   integrator=integ, retried=run.retried, initial=initial)
     if int(carry.code) != OK:
         n_ok = int(np.searchsorted(run.t, float(carry.fail_t) - 0.5 * dt))
         sol = sol.truncated(n_ok)

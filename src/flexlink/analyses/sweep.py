@@ -32,6 +32,7 @@ from ..parameters import check_parameters, with_parameters
 from ..results.solution import Solution
 from ..runtime import release_programs_if_needed
 from ..spec import Mechanism
+from .initial_state import check_initial
 from .simulate import check_settings, start
 
 
@@ -195,7 +196,7 @@ def _structure_key(model: Model):
 def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_end: float,
           dt: float, formulation: str = "coupled", integrator: GeneralizedAlpha | None = None,
           t0: float = 0.0, save_every: int = 1, grid: str = "product", batch_size: int = 64,
-          allow_redundant: bool = False,
+          allow_redundant: bool = False, initial: str = "undeformed",
           progress: Callable[[int, int], None] | None = None) -> SweepResult:
     """Run every variant of `mechanism` given by `parameters` {path: values} (see
     `flexlink.parameters` for the paths) from t0 to t_end with step dt, in vmapped batches.
@@ -203,7 +204,8 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
     Args:
         mechanism: the `Mechanism` (the values not named keep their values).
         parameters: {path: sequence of values}; combined by `grid` ('product' or 'zip').
-        t_end, dt, t0, save_every, integrator, allow_redundant: as for `simulate`.
+        t_end, dt, t0, save_every, integrator, allow_redundant, initial: as for `simulate`
+            (each variant starts from its own equilibrium for "static" / "steady").
         formulation: 'coupled' | 'simplified' | 'linear' | 'rigid'.
         batch_size: variants per vmapped batch (bounds memory; the last batch is padded, so
             every batch reuses one compiled program).
@@ -224,6 +226,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
                                   "give every parameter at least one value")])
     integ = integrator or GeneralizedAlpha()
     mechs, models = build_variants(mechanism, vs, formulation)
+    check_initial(models[0], initial)
     n_steps = step_count(t0, t_end, dt, save_every)
     n_var = len(vs)
     groups: dict = {}
@@ -236,7 +239,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
             try:
                 starts[k] = tuple(jnp.asarray(x, dtype=float) for x in start(
                     models[k], t0, models[k].p.q0, models[k].p.qd0, assemble=True,
-                    allow_redundant=allow_redundant))
+                    allow_redundant=allow_redundant, initial=initial))
             except (SimulationError, ModelError) as e:
                 parts.append(_failed_part([k], ASSEMBLY_FAILED, t0, str(e)))
                 done_count += 1

@@ -111,7 +111,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
     if quiet:
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
                         chunks=1, raise_on_failure=False, monitors=monitors,
-                        allow_redundant=a.allow_redundant)
+                        allow_redundant=a.allow_redundant, initial=a.initial)
     t_start = time.perf_counter()
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                   TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
@@ -127,7 +127,7 @@ def _progress_runner(console, model, a, t_end, integ, quiet, monitors):
 
         return simulate(model, t_end, a.dt, integrator=integ, save_every=a.save_every,
                         chunks=chunks, progress=cb, raise_on_failure=False, monitors=monitors,
-                        allow_redundant=a.allow_redundant)
+                        allow_redundant=a.allow_redundant, initial=a.initial)
 
 
 def _summary_transient(console, sol, ds, wall):

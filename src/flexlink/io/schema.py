@@ -50,7 +50,8 @@ class TransientS(_AnalysisS):
     (iterations per attempt), modified (reuse the iteration matrix), contraction (refresh it
     when an iteration contracts by less), max_halvings (sub-step retries), solver ("auto",
     "dense", "banded"); allow_redundant: run a loop whose joint-coordinate constraint block is
-    rank deficient (closed by elastic coordinates only)."""
+    rank deficient (closed by elastic coordinates only); initial: where the run starts
+    ("undeformed", the default; "static"; "steady": `flexlink.analyses.initial_state`)."""
 
     type: Literal["transient"]
     t_end: Pos
@@ -70,6 +71,13 @@ class TransientS(_AnalysisS):
     max_halvings: Annotated[int, Field(ge=0, le=20)] = _ga_default("max_halvings")
     solver: Literal["auto", "dense", "banded"] = _ga_default("solver")
     allow_redundant: bool = False
+    initial: Literal["undeformed", "static", "steady"] = Field(
+        "undeformed", description='where the run starts: "undeformed" (elastic coordinates '
+        'zero: straight unstressed links, the default), "static" (elastic links and the '
+        "loops' dependent joint coordinates in static equilibrium under gravity and the loads "
+        'at t0, the degrees of freedom held at their initial values) or "steady" (open chains: '
+        "the elastic links in relative equilibrium at the initial speeds, e.g. centrifugally "
+        "stretched by a drive at constant speed)")
 
     def integrator(self) -> GeneralizedAlpha:
         """The `GeneralizedAlpha` of these settings."""

@@ -18,7 +18,8 @@ Variables (every one has ``units`` and ``long_name``):
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
 - ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
 
-Attributes of a transient result also hold its initial (assembled) state: for every joint
+Attributes of a transient result also hold ``initial``, the state the run started from
+("undeformed", "static" or "steady"), and its initial (assembled) state: for every joint
 variable above, ``initial_<joint>_angle`` / ``initial_<joint>_position`` and
 ``initial_<joint>_speed`` (the value at the first time, in that variable's units: rad, m,
 rad/s, m/s).
@@ -251,6 +252,7 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         "Conventions": "SI units; link-frame displacements per the link's reference",
     }
     if kind == "transient":
+        attrs["initial"] = getattr(sol, "initial", "undeformed")   # simulate(..., initial=)
         attrs.update(initial)
     if integ is not None:
         for k in ("rho_inf", "atol", "rtol", "max_iter", "modified", "max_halvings"):

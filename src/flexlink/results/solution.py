@@ -28,7 +28,8 @@ class Solution:
         retried (n_s − 1,): steps per saved block that completed only in sub-steps;
         warnings: the `ValidityWarning`s of the validity monitors (`flexlink.results.monitors`;
         empty: every check passed or none ran); energy_balance: the run's `EnergyBalance`
-        (None when not evaluated).
+        (None when not evaluated); initial: the state the run started from ("undeformed",
+        "static", "steady": `flexlink.simulate`'s `initial`).
     """
 
     model: Model
@@ -47,6 +48,7 @@ class Solution:
     retried: np.ndarray | None = None
     warnings: list = field(default_factory=list)
     energy_balance: Any = None
+    initial: str = "undeformed"
 
     def truncated(self, n: int) -> "Solution":
         """The first n saved states."""
