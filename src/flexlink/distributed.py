@@ -35,7 +35,6 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .analyses.initial_state import check_initial
 from .analyses.sweep import (SweepResult, batch_shape, build_variants, gather_variants, sweep,
                              variants)
 from .errors import ModelError, Problem
@@ -185,7 +184,6 @@ def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "prod
                                   "give every parameter at least one value")])
     # every variant's values checked and its model built here, before anything runs
     models = build_variants(mech, vs, settings["formulation"])[1]
-    check_initial(models[0], settings["initial"])     # "steady" with loops: refused here
     n_var = len(vs)
     names = list(params)
     chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]

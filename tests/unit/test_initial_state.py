@@ -1,23 +1,29 @@
 """A transient run that starts from equilibrium: `simulate(..., initial="static" | "steady")`
 and the [[analysis]] key `initial` (flexlink.analyses.initial_state)."""
+from pathlib import Path
+from typing import get_args
+
+import equinox as eqx
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 import flexlink as fl
 from flexlink.analyses import initial_state
-from flexlink.analyses.initial_state import (dependent_coordinates, elastic_coordinates,
-                                             equilibrium_start)
+from flexlink.analyses.initial_state import (INITIAL_STATES, dependent_coordinates,
+                                             elastic_coordinates, equilibrium_start)
 from flexlink.analyses.simulate import start
 from flexlink.cli import app
+from flexlink.distributed import plan_sweep
 from flexlink.errors import ModelError, SimulationError
 from flexlink.io.model_file import dumps_model, load_model
 from flexlink.io.netcdf import load_results
 from flexlink.io.schema import TransientS
-from flexlink.kane.constraints import constraint_jacobian, constraints
+from flexlink.analyses.assembly import _g_and_jac
 from flexlink.kane.residual import residual
 from flexlink.library import cantilever, four_bar, spinning_beam
 
+EXAMPLES = Path(__file__).parents[2] / "examples"
 L, EI, EA, RHO_A, G = 1.0, 1e3, 1e8, 1.0, 9.81
 T_END, DT = 0.2, 1e-3           # ~3.5 periods of the first bending mode (17.7 Hz)
 
@@ -87,13 +93,13 @@ def test_static_start_of_a_loop_solves_its_equilibrium_holding_the_dof():
     elastic = elastic_coordinates(model)
     assert np.max(np.abs(q[elastic])) > 1e-6           # the coupler sags
     assert q[held[0]] == pytest.approx(float(q0[held[0]]), abs=1e-12)
-    assert np.max(np.abs(np.asarray(constraints(model, q)))) <= 1e-12
-    gam = np.asarray(constraint_jacobian(model, q))
+    g, gam = (np.asarray(x) for x in _g_and_jac(model, q))
+    assert np.max(np.abs(g)) <= 1e-12
     np.testing.assert_allclose(gam @ qd, 0.0, atol=1e-10)
     assert np.all(qd[elastic] == 0.0)
     # r(q, 0, 0) + Γᵀλ = 0 on the rows of the unknowns, for some λ (least squares)
     z = np.zeros_like(q)
-    r = np.asarray(residual(model, q, z, z, 0.0))
+    r = np.asarray(eqx.filter_jit(residual)(model, q, z, z, 0.0))
     rows = elastic + dep
     lam = np.linalg.lstsq(gam[:, rows].T, -r[rows], rcond=None)[0]
     left = r[rows] + gam[:, rows].T @ lam
@@ -119,7 +125,17 @@ def test_a_bad_value_and_a_failed_equilibrium_error_clearly(monkeypatch):
         equilibrium_start(model, 0.0, model.p.q0, model.p.qd0, "static")
     assert 'initial = "static"' in str(info.value)
     keys = {r.key for r in info.value.remedies if r.key}
-    assert keys == {"analysis.initial"} and "initial" in TransientS.model_fields
+    assert keys == {"analysis.initial"}
+    # the file's allowed values are the API's
+    assert get_args(TransientS.model_fields["initial"].annotation) == INITIAL_STATES
+
+
+def test_a_sweep_of_a_loop_refuses_steady_before_anything_runs(tmp_path):
+    f = tmp_path / "fb.toml"
+    f.write_text((EXAMPLES / "four_bar.toml").read_text().replace(
+        'type = "transient"', 'type = "transient"\ninitial = "steady"'))
+    with pytest.raises(ModelError, match="closed loops"):
+        plan_sweep(f, {"crank_joint.drive.speed": [20.0, 21.0]})
 
 
 MODEL = f"""schema_version = 1

@@ -51,6 +51,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from ..analyses.initial_state import check_initial
 from ..errors import ModelError, Problem
 from ..model.topology import check_values
 from ..results.monitors import Monitors, normalize_monitors
@@ -226,10 +227,10 @@ def _validate(data: dict, text: str, label: str, out: _Loaded):
     mech = Mechanism(top.name, gravity=tuple(top.gravity))
     mech.add(*items)
     formulations = sorted({a.formulation for a in out.analyses.values()} or {"coupled"})
-    seen = set()
+    seen, models = set(), {}
     for f in formulations:
         try:
-            mech.compile(formulation=f)
+            models[f] = mech.compile(formulation=f)
         except ModelError as exc:
             for p in exc.problems:
                 line = _line_of(text, p.item)
@@ -238,6 +239,13 @@ def _validate(data: dict, text: str, label: str, out: _Loaded):
                     seen.add(key)
                     probs.append(Problem(p.item + (f" (line {line})" if line else ""),
                                          p.message, p.fix))
+    for key, a in out.analyses.items():     # initial = "steady" needs an open chain
+        if a.type == "transient" and a.formulation in models:
+            try:
+                check_initial(models[a.formulation], a.initial)
+            except ModelError as exc:
+                probs.extend(Problem(f"analysis {key!r}", p.message, p.fix)
+                             for p in exc.problems)
     out.mechanism = mech
 
 
