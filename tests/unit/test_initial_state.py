@@ -167,6 +167,7 @@ def test_the_model_file_key_reaches_the_run(tmp_path):
     out = tmp_path / "c.nc"
     r = CliRunner().invoke(app, ["run", str(f), "-o", str(out)])
     assert r.exit_code == 0, r.output
+    assert 'initial = "static"' in r.output
     ds = load_results(out)
     assert ds.attrs["initial"] == "static"
     v = ds["beam_tip_transverse"].values

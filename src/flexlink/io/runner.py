@@ -136,6 +136,8 @@ def _summary_transient(console, sol, ds, wall):
                   f"run time: {wall:.2f} s ({steps / max(wall, 1e-9):,.0f} steps/s incl. "
                   "compile)", markup=False)
     console.print(f"  Newton iterations per step (mean): {sol.newton_mean:.3f}", markup=False)
+    if sol.initial != "undeformed":
+        console.print(f"  started from equilibrium: initial = \"{sol.initial}\"", markup=False)
     if sol.model.top.n_constraints:
         console.print(f"  constraint drift max |g|: {sol.constraint_drift():.3e}", markup=False)
     t = ds["time"].values
