@@ -85,6 +85,40 @@ def body_frame_list(model: Model, q_full, nodes=None) -> list[Frame]:
     return frames
 
 
+def elastic_coordinates(model: Model) -> np.ndarray:
+    """Indices in q_full of the elastic (nodal) coordinates, sorted (the joint coordinates are
+    the others)."""
+    top = model.top
+    idx = [d for ft in top.families for d in ft.node_dofs if 0 <= d < top.n_full]
+    return np.unique(np.asarray(idx, dtype=np.int32))
+
+
+def magnified(model: Model, q_full, scale):
+    """q_full with its elastic coordinates multiplied by `scale` and the joint coordinates
+    kept: the configuration a drawing with the deformation magnified shows. Its
+    `body_frame_list` places every child on the magnified deformed parent node, so a chain
+    stays connected (a loop-closing joint opens by (scale − 1) times the elastic motion
+    across it)."""
+    idx = elastic_coordinates(model)
+    return q_full.at[idx].multiply(scale) if idx.size else q_full
+
+
+def body_placements(model: Model, q_full) -> list[Frame]:
+    """Per body (tree order), its frame in the frame of the place its tree joint sits on —
+    the parent body frame, moved to the deformed parent node when the joint sits on a link
+    node (ground for a ground joint): A_p · Q_j(φ_j) · A_c⁻¹, so that T_0i = T_0,parent ·
+    T_node · placement_i (`body_frame_list`). It depends on the joint coordinates only."""
+    out = []
+    for b in model.top.bodies:
+        j = b.joint
+        jt = model.top.joints[j]
+        q_j = JOINT_TYPES[jt.type].transform(model.p.joint_param[j],
+                                             q_full[np.asarray(jt.coords, dtype=np.int32)])
+        out.append(compose(compose(_joint_frame(model, j, "parent"), q_j),
+                           inverse(_joint_frame(model, j, "child"))))
+    return out
+
+
 def stack(frames: list[Frame]) -> Frame:
     """One `Frame` with a leading axis from a list of frames."""
     return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *frames)

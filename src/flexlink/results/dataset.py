@@ -16,7 +16,10 @@ Variables (every one has ``units`` and ``long_name``):
   ``<link>_tip_axial``, ``<link>_tip_transverse`` (time); ``<link>_pose`` (time, pose);
   and, with stresses, the section forces of `flexlink.results.stresses`;
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
-- ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time).
+- ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time);
+- the drawing geometry of `flexlink.results.drawing` (the chain of bodies and their placements,
+  the links' node frames and centre lines, rigid-body outlines, joint types, places and axes),
+  from which pictures magnify the deformation without the model.
 
 Attributes of a transient result also hold its initial (assembled) state: for every joint
 variable above, ``initial_<joint>_angle`` / ``initial_<joint>_position`` and
@@ -41,6 +44,7 @@ import numpy as np
 from .._version import __version__
 from ..kane.kinematics import body_frame_list, nodal_vectors, parent_attachment, stack
 from ..spec import JOINT_TYPES, RigidBody
+from .drawing import drawing_variables
 from .load_outputs import load_histories
 from .solution import StaticSolution
 from .stresses import link_stresses, stress_variables
@@ -218,6 +222,11 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                            {"long_name": "joint name"})
         dv["joint_x"] = da(jplaces[..., 0], ("time", "joint"), "m", "ground x of joints")
         dv["joint_y"] = da(jplaces[..., 1], ("time", "joint"), "m", "ground y of joints")
+
+    if top.bodies:
+        dcoords, dvars = drawing_variables(model, q)
+        coords.update(dcoords)
+        dv.update(dvars)
 
     if top.n_constraints:
         coords["constraint"] = ("constraint", np.arange(top.n_constraints),

@@ -5,7 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import _plt, draw, extent
+from .geometry import extent, scene
+from .plots import _colorbar, _colouring, _plt, draw_scene, frame_title
 
 
 def frame_indices(n_times: int, frames: int | None) -> np.ndarray:
@@ -15,13 +16,15 @@ def frame_indices(n_times: int, frames: int | None) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n_times - 1, max(frames, 1))).astype(int))
 
 
-def animate(ds, path, *, fps: int = 20, frames: int | None = 100, scale: float = 1.0,
-            dpi: int = 100) -> tuple[Path, int]:
+def animate(ds, path, *, fps: int = 20, frames: int | None = 100, scale: float | None = None,
+            dpi: int = 100, color: str = "body") -> tuple[Path, int]:
     """Write an animation of the mechanism (.gif or .mp4, from the suffix).
 
     Args:
         frames: at most this many frames, evenly spaced over the saved times (None: all).
-        scale: magnification of the elastic displacements (stated on every frame).
+        scale: magnification of the elastic displacements (None: automatic,
+            `flexlink.viz.geometry.auto_scale`; stated on every frame; 1: true scale).
+        color: 'body' (one colour per body) or 'stress' (links by |fibre stress|).
     Returns:
         (path, number of frames written).
     """
@@ -34,17 +37,22 @@ def animate(ds, path, *, fps: int = 20, frames: int | None = 100, scale: float =
     if fps < 1:
         raise ValueError(f"fps must be ≥ 1, got {fps}")
     idx = frame_indices(ds.sizes["time"], frames)
-    lims = extent(ds, scale, idx)
+    sc = scene(ds, idx, scale)
+    stress, norm = _colouring(ds, sc, idx, color)
+    lims = extent(sc)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.8), dpi=dpi)
+    if norm is not None:
+        _colorbar(fig, ax, norm)
     if suffix == ".gif":
         writer = iio.get_writer(path, mode="I", duration=1000.0 / fps, loop=0)
     else:
         writer = iio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264",
                                 pixelformat="yuv420p", macro_block_size=16)
     try:
-        for i in idx:
-            draw(ax, ds, int(i), scale, lims)
+        for k, i in enumerate(idx):
+            draw_scene(ax, sc, k, title=frame_title(ds, sc, int(i)), lims=lims, stress=stress,
+                       norm=norm)
             fig.canvas.draw()
             img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
             writer.append_data(img)

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .geometry import body_colors, extent, scale_label, scene, stress_along
+from .symbols import joint_symbol
+
 FORMATS = (".png", ".svg", ".pdf")
 
 
@@ -74,82 +77,132 @@ def plot_series(ds, specs: list[str], path, *, title: str | None = None) -> Path
     return path
 
 
-def mechanism_lines(ds, i: int, scale: float = 1.0):
-    """Polylines [(x (n,), y (n,), kind)] of the mechanism at time index i, with the elastic
-    displacements magnified by `scale` (kind: 'link' | 'rigid')."""
-    out = []
-    for name in _links(ds):
-        pose = ds[f"{name}_pose"].values[i]
-        x0 = ds[f"{name}_x0"].values
-        sx = x0 + scale * ds[f"{name}_axial"].values[i]
-        sy = scale * ds[f"{name}_transverse"].values[i]
-        c, s = np.cos(pose[2]), np.sin(pose[2])
-        out.append((pose[0] + c * sx - s * sy, pose[1] + s * sx + c * sy, "link"))
-    for name in _rigid(ds):
-        px = ds[f"{name}_points_x"].values[i]
-        py = ds[f"{name}_points_y"].values[i]
-        order = [0] + list(range(2, px.size)) + ([1] if px.size > 2 else [1])
-        out.append((px[order], py[order], "rigid"))
-    return out
+def _transform(prim, x, y, a):
+    pts = np.asarray(prim["pts"], dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    return x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]
 
 
-def _links(ds):
-    return [n for n in ds.attrs.get("links", "").split(", ") if n and f"{n}_pose" in ds]
+def _draw_symbol(ax, mark, k, h, gid):
+    """Draw the joint symbol of `mark` at frame k (`flexlink.viz.symbols`)."""
+    from matplotlib.patches import Circle, Polygon
 
-
-def _rigid(ds):
-    return [n for n in ds.attrs.get("rigid_bodies", "").split(", ")
-            if n and f"{n}_points_x" in ds]
-
-
-def extent(ds, scale: float = 1.0, indices=None):
-    """(xmin, xmax, ymin, ymax) over the given time indices, with a margin."""
-    idx = range(ds.sizes["time"]) if indices is None else indices
-    xs, ys = [], []
-    for i in idx:
-        for x, y, _ in mechanism_lines(ds, i, scale):
-            xs.append(x)
-            ys.append(y)
-    if "joint_x" in ds:
-        xs.append(ds["joint_x"].values.ravel())
-        ys.append(ds["joint_y"].values.ravel())
-    if not xs:
-        return (-1.0, 1.0, -1.0, 1.0)
-    x = np.concatenate(xs)
-    y = np.concatenate(ys)
-    span = max(np.ptp(x), np.ptp(y), 1e-9)
-    m = 0.08 * span
-    return (x.min() - m, x.max() + m, y.min() - m, y.max() + m)
-
-
-def draw(ax, ds, i: int, scale: float = 1.0, lims=None):
-    """Draw the mechanism at time index i on axes `ax`."""
-    ax.clear()
-    for x, y, kind in mechanism_lines(ds, i, scale):
-        if kind == "link":
-            ax.plot(x, y, "-", color="tab:blue", lw=2.5)
-            ax.plot(x, y, ".", color="navy", ms=4)
+    for n, p in enumerate(joint_symbol(mark, h)):
+        at_child = p["at"] == "child"
+        x, y = (mark.cx[k], mark.cy[k]) if at_child else (mark.x[k], mark.y[k])
+        px, py = _transform(p, x, y, 0.0 if at_child else mark.angle[k])
+        g = gid if n == 0 else None
+        if p["kind"] == "circle":
+            art = ax.add_patch(Circle((px[0], py[0]), p["r"], fc=p["fill"], ec=p["stroke"],
+                                      lw=p["lw"], zorder=p["z"]))
+        elif p["kind"] == "poly":
+            art = ax.add_patch(Polygon(np.stack([px, py], -1), closed=True, fc=p["fill"],
+                                       ec=p["stroke"], lw=p["lw"], zorder=p["z"]))
         else:
-            ax.plot(x, y, "-", color="tab:gray", lw=3, alpha=0.8)
-            ax.plot(x[-1:], y[-1:], "o", color="k", ms=5)
-    if "joint_x" in ds:
-        ax.plot(ds["joint_x"].values[i], ds["joint_y"].values[i], "o", mfc="w", mec="k", ms=6)
-    ax.plot([0], [0], "k^", ms=8)
-    if lims is not None:
-        ax.set_xlim(lims[0], lims[1])
-        ax.set_ylim(lims[2], lims[3])
-    ax.set_aspect("equal", adjustable="datalim" if lims is None else "box")
+            (art,) = ax.plot(px, py, "-", color=p["stroke"], lw=p["lw"], zorder=p["z"],
+                             solid_capstyle="butt")
+        if g:
+            art.set_gid(g)
+
+
+def draw_scene(ax, sc, k: int, *, title: str = "", lims=None, stress=None, norm=None):
+    """Draw frame k of a `flexlink.viz.geometry.Scene` on `ax`: each body in its own colour
+    (links as smooth centre lines with their nodes; rigid bodies as bars, blocks or
+    polygons), every joint with its symbol (ground pivots, clamps, guides). `stress` {link:
+    (n_frames, n_points) |σ|} with a matplotlib `norm`: colour the links by stress instead.
+    Artists carry gids ``body:<name>``, ``ground:<joint>`` and ``joint:<joint>``."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Polygon
+
+    ax.clear()
+    colors = body_colors(len(sc.shapes))
+    for sh in sc.shapes:
+        col = colors[sh.index]
+        x, y = sh.x[k], sh.y[k]
+        if sh.look == "curve":
+            if stress is not None and sh.name in stress:
+                pts = np.stack([x, y], -1)
+                lc = LineCollection(np.stack([pts[:-1], pts[1:]], 1), cmap="plasma", norm=norm,
+                                    lw=3.5, zorder=3, capstyle="round")
+                lc.set_array(0.5 * (stress[sh.name][k][:-1] + stress[sh.name][k][1:]))
+                ax.add_collection(lc)
+                lc.set_gid(f"body:{sh.name}")
+            else:
+                ax.plot(x, y, "-", color=col, lw=3, zorder=3, solid_capstyle="round",
+                        gid=f"body:{sh.name}")
+            nd = sc.nodes[sh.name][k]
+            ax.plot(nd[:, 0], nd[:, 1], "o", color="k", ms=2.5, zorder=4)
+        elif sh.look == "bar":
+            ax.plot(x, y, "-", color=col, lw=6, zorder=2, solid_capstyle="round", alpha=0.9,
+                    gid=f"body:{sh.name}")
+        else:
+            ax.add_patch(Polygon(np.stack([x, y], -1), closed=True, fc=col, ec="k", lw=1.0,
+                                 alpha=0.85, zorder=2, gid=f"body:{sh.name}"))
+    for m in sc.marks:
+        _draw_symbol(ax, m, k, sc.symbol, f"{'ground' if m.ground else 'joint'}:{m.name}")
+    if lims is None:
+        lims = extent(sc)
+    ax.set_xlim(lims[0], lims[1])
+    ax.set_ylim(lims[2], lims[3])
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    t = float(ds["time"].values[i])
-    ax.set_title(f"{ds.attrs.get('model_name', '')}  t = {t:.4g} s   "
-                 f"(deformation x{scale:g})", fontsize=9)
+    ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
 
 
-def snapshot(ds, path, *, time: float | None = None, scale: float = 1.0) -> Path:
+def stress_colouring(ds, sc, idx):
+    """({link: |σ| along the drawn centre line (n_frames, n_points)}, a Normalize over them),
+    or (None, None) when the results carry no fibre stresses."""
+    import matplotlib
+
+    out = {sh.name: stress_along(ds, sh.name, idx) for sh in sc.shapes if sh.kind == "link"}
+    out = {k: v for k, v in out.items() if v is not None}
+    if not out:
+        return None, None
+    top = max(float(np.nanmax(v)) for v in out.values())
+    return out, matplotlib.colors.Normalize(0.0, top if top > 0 else 1.0)
+
+
+def frame_title(ds, sc, i: int) -> str:
+    """Title of a drawing: model, time and the deformation scale ('deformation ×20')."""
+    t = float(ds["time"].values[i])
+    return f"{ds.attrs.get('model_name', '')}   t = {t:.4g} s   {scale_label(sc.scale)}"
+
+
+def _colouring(ds, sc, idx, color: str):
+    if color not in ("body", "stress"):
+        raise ValueError(f"color must be 'body' or 'stress', got {color!r}")
+    if color == "body":
+        return None, None
+    stress, norm = stress_colouring(ds, sc, idx)
+    if stress is None:
+        raise ValueError("the results carry no fibre stresses (give the links A, I and a "
+                         "fibre_distance or diameter); use --color body")
+    return stress, norm
+
+
+def _colorbar(fig, ax, norm):
+    import matplotlib
+
+    sm = matplotlib.cm.ScalarMappable(norm=norm, cmap="plasma")
+    fig.colorbar(sm, ax=ax, shrink=0.8, label="|fibre stress| [Pa]")
+
+
+def draw(ax, ds, i: int, scale: float | None = None, lims=None, color: str = "body"):
+    """Draw the mechanism at time index i on `ax` (deformation magnified by `scale`, None:
+    automatic; `color` 'body' or 'stress'). Returns the `Scene`."""
+    sc = scene(ds, [i], scale)
+    stress, norm = _colouring(ds, sc, [i], color)
+    draw_scene(ax, sc, 0, title=frame_title(ds, sc, i), lims=lims, stress=stress, norm=norm)
+    return sc
+
+
+def snapshot(ds, path, *, time: float | None = None, scale: float | None = None,
+             color: str = "body") -> Path:
     """Picture of the mechanism at the saved time nearest `time` (default: the last), elastic
-    displacements magnified by `scale` (stated in the title)."""
+    displacements magnified by `scale` (None: `flexlink.viz.geometry.auto_scale`; stated in the
+    title); `color`: 'body' (one colour per body) or 'stress' (links by |fibre stress|)."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f"unsupported picture format {path.suffix!r}; use one of {FORMATS}")
@@ -157,7 +210,11 @@ def snapshot(ds, path, *, time: float | None = None, scale: float = 1.0) -> Path
     i = t.size - 1 if time is None else int(np.argmin(np.abs(t - time)))
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    draw(ax, ds, i, scale)
+    sc = scene(ds, [i], scale)
+    stress, norm = _colouring(ds, sc, [i], color)
+    draw_scene(ax, sc, 0, title=frame_title(ds, sc, i), stress=stress, norm=norm)
+    if norm is not None:
+        _colorbar(fig, ax, norm)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
