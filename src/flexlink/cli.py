@@ -280,8 +280,13 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
                                        "(at --time, deformation magnified by --scale)"),
          at_time: Optional[float] = typer.Option(None, "--time", help="snapshot time [s] "
                                                  "(default: the last)"),
-         scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
-                                     "displacements in the snapshot")):
+         scale: Optional[float] = typer.Option(None, "--scale", help="magnification of the "
+                                               "elastic displacements in the snapshot "
+                                               "(default: automatic, the largest drawn at "
+                                               "4-10 % of the mechanism's size; 1: true "
+                                               "scale)"),
+         color: str = typer.Option("body", "--color", help="snapshot colours: body (one per "
+                                   "body) or stress (links by |fibre stress|)")):
     """Plot named outputs over time (one panel each), or a snapshot of the mechanism."""
     from .viz.plots import plot_series
     from .viz.plots import snapshot as snap
@@ -304,7 +309,7 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
         raise typer.Exit(2)
     try:
         if snapshot:
-            snap(ds, output, time=at_time, scale=scale)
+            snap(ds, output, time=at_time, scale=scale, color=color)
         else:
             plot_series(ds, variables, output)
     except (KeyError, ValueError) as exc:
@@ -320,8 +325,13 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
             fps: int = typer.Option(20, "--fps", help="frames per second"),
             frames: int = typer.Option(100, "--frames", help="at most this many frames, evenly "
                                        "spaced over the saved times"),
-            scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
-                                        "displacements (shown on every frame)")):
+            scale: Optional[float] = typer.Option(None, "--scale", help="magnification of "
+                                                  "the elastic displacements, stated on every "
+                                                  "frame (default: automatic, the largest "
+                                                  "drawn at 4-10 % of the mechanism's size; "
+                                                  "1: true scale)"),
+            color: str = typer.Option("body", "--color", help="body (one colour per body) or "
+                                      "stress (links coloured by |fibre stress|)")):
     """Animate the mechanism over the saved times (GIF or MP4)."""
     from .viz.animate import animate as anim
 
@@ -330,7 +340,7 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
         typer.echo(f"error: --frames must be ≥ 1, got {frames}", err=True)
         raise typer.Exit(2)
     try:
-        p, n = anim(ds, output, fps=fps, frames=frames, scale=scale)
+        p, n = anim(ds, output, fps=fps, frames=frames, scale=scale, color=color)
     except ValueError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2)
@@ -341,13 +351,17 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
 def export(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
            vtu: Path = typer.Option(..., "--vtu", help="folder for the VTU files and the PVD "
                                     "time series (open the .pvd in ParaView)"),
-           every: int = typer.Option(1, "--every", help="export every N-th saved time")):
+           every: int = typer.Option(1, "--every", help="export every N-th saved time"),
+           scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
+                                       "displacements in the point positions (default 1: "
+                                       "true positions; the pictures' magnification, "
+                                       "children placed on their magnified parents)")):
     """Export results as VTK: one .vtu per saved time (meshio) and a .pvd collection."""
     from .io.vtk import export_vtu
 
     ds = _open_results(results)
     try:
-        p = export_vtu(ds, vtu, every=every)
+        p = export_vtu(ds, vtu, every=every, scale=scale)
     except (ValueError, OSError) as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2)
@@ -364,9 +378,12 @@ def html(results: Path = typer.Argument(..., help="results file (.nc) from `flex
          variable: Optional[str] = typer.Option(None, "--variable", help="output to plot over "
                                                 "time, e.g. beam_tip_transverse or "
                                                 "rod_transverse[4] (default: the first "
-                                                "non-zero *_tip_transverse)"),
-         scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
-                                     "displacements")):
+                                                "transverse deflection that is not zero: a "
+                                                "link's tip, else its node that moves most)"),
+         scale: Optional[float] = typer.Option(None, "--scale", help="magnification of the "
+                                               "elastic displacements (default: automatic, "
+                                               "the largest drawn at 4-10 % of the "
+                                               "mechanism's size; 1: true scale)")):
     """Write an interactive HTML page: the moving mechanism with a time slider and a plot of one
     output with a marker at the current time (no server, no internet needed)."""
     from .viz.html import write_html

@@ -1,5 +1,5 @@
 """VTK export of a results Dataset: one VTU file per saved time (meshio) + a PVD time series
-(open the .pvd in ParaView)."""
+(open the .pvd in ParaView). Positions as in the pictures (`flexlink.viz.geometry`)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,52 +7,72 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..viz.geometry import (apply, body_frames, check_drawable, magnified_nodes,
+                            resolve_scale)
 
-def _frame(ds, i: int):
-    """(points (n, 3), line cells (m, 2), point data dict) at time index i."""
-    pts, cells = [], []
-    data = {"displacement": [], "body_id": []}
+
+def _frames(ds, idx, scale: float):
+    """Per saved time in idx: (points (n, 3), cells {"line": (m, 2), "vertex": (k, 1)}, point
+    data). Points: the link nodes and the rigid-body outline points, placed as the pictures
+    place them (`flexlink.viz.geometry`, deformation magnified by `scale`; 1: true positions);
+    point data: the true elastic displacement in ground, the body index and, where the
+    results carry them, the section results at the nodes."""
+    check_drawable(ds)
+    scale = resolve_scale(ds, scale)
+    idx = np.asarray(idx, dtype=int)
+    frames = body_frames(ds, idx, scale)
+    pts, lines, verts, disp, body = [], [], [], [], []
     stress = {"bending_moment": [], "sigma_top": [], "sigma_bottom": []}
-    links = [n for n in ds.attrs.get("links", "").split(", ") if n and f"{n}_x" in ds]
-    rigid = [n for n in ds.attrs.get("rigid_bodies", "").split(", ")
-             if n and f"{n}_points_x" in ds]
-    for b, name in enumerate(links):
-        x = ds[f"{name}_x"].values[i]
-        y = ds[f"{name}_y"].values[i]
-        n0 = len(pts)
-        pts.extend(zip(x, y, np.zeros_like(x)))
-        cells.extend((n0 + k, n0 + k + 1) for k in range(x.size - 1))
-        pose = ds[f"{name}_pose"].values[i]
-        c, s = np.cos(pose[2]), np.sin(pose[2])
-        ux, uy = ds[f"{name}_axial"].values[i], ds[f"{name}_transverse"].values[i]
-        data["displacement"].extend(zip(c * ux - s * uy, s * ux + c * uy, np.zeros_like(ux)))
-        data["body_id"].extend([b] * x.size)
-        for k in stress:
-            v = f"{name}_{k}"
-            stress[k].extend(ds[v].values[i] if v in ds else np.full(x.size, np.nan))
-    for b, name in enumerate(rigid, start=len(links)):
-        x = ds[f"{name}_points_x"].values[i]
-        y = ds[f"{name}_points_y"].values[i]
-        n0 = len(pts)
-        pts.extend(zip(x, y, np.zeros_like(x)))
-        cells.extend((n0, n0 + k) for k in range(1, x.size))
-        data["displacement"].extend([(0.0, 0.0, 0.0)] * x.size)
-        data["body_id"].extend([b] * x.size)
-        for k in stress:
-            stress[k].extend([np.nan] * x.size)
-    pd = {"displacement": np.asarray(data["displacement"], dtype=float).reshape(-1, 3),
-          "body_id": np.asarray(data["body_id"], dtype=float)}
-    for k, v in stress.items():
-        arr = np.asarray(v, dtype=float)
-        if arr.size and not np.all(np.isnan(arr)):
-            pd[k] = arr
-    return (np.asarray(pts, dtype=float).reshape(-1, 3),
-            np.asarray(cells, dtype=int).reshape(-1, 2), pd)
+    n0 = 0
+    for b, (name, kind) in enumerate(zip(ds["body"].values, ds["body_kind"].values)):
+        name = str(name)
+        if str(kind) == "link":
+            xy = apply(frames[:, b], magnified_nodes(ds, name, idx, scale)[..., :2])
+            n = xy.shape[1]
+            lines.extend((n0 + k, n0 + k + 1) for k in range(n - 1))
+            pose = ds[f"{name}_pose"].values[idx]
+            u = ds[f"{name}_node_pose"].values[idx] - ds[f"{name}_node_pose0"].values
+            c, s = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
+            disp.append(np.stack([c * u[..., 0] - s * u[..., 1], s * u[..., 0] + c * u[..., 1],
+                                  np.zeros(u.shape[:2])], -1))
+            for k in stress:
+                v = f"{name}_{k}"
+                ok = v in ds and ds[v].dims == ("time", f"{name}_node")
+                stress[k].append(ds[v].values[idx] if ok else np.full((idx.size, n), np.nan))
+        else:
+            ol = np.stack([ds[f"{name}_outline_x"].values, ds[f"{name}_outline_y"].values], -1)
+            xy = apply(frames[:, b], np.broadcast_to(ol, (idx.size,) + ol.shape))
+            n = xy.shape[1]
+            if n == 1:
+                verts.append((n0,))
+            lines.extend((n0 + k, n0 + k + 1) for k in range(n - 1))
+            disp.append(np.zeros((idx.size, n, 3)))
+            for k in stress:
+                stress[k].append(np.full((idx.size, n), np.nan))
+        pts.append(xy)
+        body.extend([b] * n)
+        n0 += n
+    cells = {"line": np.asarray(lines, dtype=int).reshape(-1, 2),
+             "vertex": np.asarray(verts, dtype=int).reshape(-1, 1)}
+    p = np.concatenate(pts, axis=1) if pts else np.zeros((idx.size, 0, 2))
+    p = np.concatenate([p, np.zeros(p.shape[:2] + (1,))], axis=-1)
+    d = np.concatenate(disp, axis=1) if disp else np.zeros((idx.size, 0, 3))
+    st = {k: np.concatenate(v, axis=1) for k, v in stress.items() if v}
+    for f in range(idx.size):
+        pd = {"displacement": d[f], "body_id": np.asarray(body, dtype=float)}
+        for k, v in st.items():
+            if not np.all(np.isnan(v[f])):
+                pd[k] = v[f]
+        yield p[f], {k: c for k, c in cells.items() if len(c)}, pd
 
 
-def export_vtu(ds, folder, *, every: int = 1, prefix: str = "step") -> Path:
+def export_vtu(ds, folder, *, every: int = 1, prefix: str = "step",
+               scale: float = 1.0) -> Path:
     """Write ``folder/<prefix>_NNNNN.vtu`` for every `every`-th saved time and
-    ``folder/<model name>.pvd`` listing them with their times. Returns the PVD path."""
+    ``folder/<model name>.pvd`` listing them with their times. The points sit where the
+    pictures draw them with the deformation magnified by `scale` (default 1: the true
+    positions; children on their magnified parents, so chains stay connected — ParaView's
+    Warp By Vector of ``displacement`` would tear them). Returns the PVD path."""
     import meshio
 
     if every < 1:
@@ -61,10 +81,10 @@ def export_vtu(ds, folder, *, every: int = 1, prefix: str = "step") -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     t = np.asarray(ds["time"].values)
     entries = []
-    for n, i in enumerate(range(0, t.size, every)):
-        pts, cells, pd = _frame(ds, i)
+    idx = np.arange(0, t.size, every)
+    for n, (i, (pts, cells, pd)) in enumerate(zip(idx, _frames(ds, idx, scale))):
         name = f"{prefix}_{n:05d}.vtu"
-        meshio.write(folder / name, meshio.Mesh(pts, [("line", cells)], point_data=pd),
+        meshio.write(folder / name, meshio.Mesh(pts, list(cells.items()), point_data=pd),
                      file_format="vtu")
         entries.append((float(t[i]), name))
     model = ds.attrs.get("model_name", "results") or "results"

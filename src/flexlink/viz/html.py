@@ -5,8 +5,12 @@ The page works offline: no CDN, no server; the data are embedded as JSON and dra
 canvases by inline JavaScript. ``page.html#frame=K`` opens it at frame K. After each redraw the
 page writes its state into the DOM (``#status`` ``data-status="ok"``, ``data-frame``, the slider's
 ``value`` attribute, the time label and the document title), so a headless browser's
-``--dump-dom`` shows it; a JavaScript error sets ``data-status="error"`` and the title to
-``ERROR: ...``.
+``--dump-dom`` shows it (the status shows no text unless there is an error); a JavaScript
+error sets ``data-status="error"``, shows the message and sets the title to ``ERROR: ...``.
+
+The mechanism view has axes in m and a scale bar; every body has its own colour, joints their
+symbols, and the deformation is magnified as in the other pictures (`flexlink.viz.geometry`:
+automatic unless a scale is given, stated in the view).
 """
 from __future__ import annotations
 
@@ -18,72 +22,114 @@ from pathlib import Path
 import numpy as np
 
 from ..io.netcdf import atomic_write_bytes
-from .plots import _links, _rigid, extent, mechanism_lines, select
+from .geometry import (body_colors, check_drawable, extent, mechanism_size, nice_floor,
+                       scale_label, scene)
+from .plots import select
+from .symbols import joint_symbol
+
+
+def _peak(ds, name) -> float:
+    v = np.abs(np.asarray(ds[name].values, dtype=float))
+    return float(np.nanmax(v)) if v.size and np.isfinite(v).any() else 0.0
+
+
+def default_series(ds) -> str | None:
+    """The output the page plots when none is named (a `plots.select` spec): the first
+    transverse deflection that is not identically ~0 (below 1e-9 of the mechanism's size) —
+    per elastic link, its tip (``<link>_tip_transverse``), else its node that moves most
+    (``<link>_transverse[K]``: a chord-reference link's tip is fixed); else the first joint
+    angle or position that moves, else any time series; None when there is none."""
+    links = [n for n in ds.attrs.get("links", "").split(", ") if n]
+    try:
+        tol = 1e-9 * mechanism_size(ds)
+    except ValueError:
+        tol = 0.0
+    for link in links:
+        tip, tr = f"{link}_tip_transverse", f"{link}_transverse"
+        if tip in ds and _peak(ds, tip) > tol:
+            return tip
+        if tr in ds and ds[tr].ndim == 2:
+            per_node = np.nanmax(np.abs(np.asarray(ds[tr].values, dtype=float)), axis=0)
+            if per_node.size and np.nanmax(per_node) > tol:
+                return f"{tr}[{int(np.nanargmax(per_node))}]"
+    names = [n for n in ds.data_vars if ds[n].dims == ("time",)]
+    joints = [n for n in names if n.endswith("_angle") or n.endswith("_position")]
+    for n in joints:
+        if np.ptp(np.asarray(ds[n].values, dtype=float)) > 0:
+            return n
+    rest = [n for n in names if n != "newton_iterations"]
+    return (joints + rest)[0] if joints + rest else None
 
 
 def _series_choice(ds, variable: str | None):
-    """(values, name, units) of the plotted output: `variable` (a plots.select spec) or the
-    first non-zero ``*_tip_transverse``, else the first non-zero ``*_tip_axial``, else the first
-    joint angle/position, else any time series."""
-    if variable is not None:
-        return select(ds, variable)
-    names = [n for n in ds.data_vars if ds[n].dims == ("time",)]
-    groups = [[n for n in names if n.endswith("_tip_transverse")],
-              [n for n in names if n.endswith("_tip_axial")],
-              [n for n in names if n.endswith("_angle") or n.endswith("_position")],
-              [n for n in names if n != "newton_iterations"]]
-    for g in groups:
-        for n in g:
-            v = np.asarray(ds[n].values, dtype=float)
-            if np.any(np.abs(v) > 0):
-                return select(ds, n)
-    for g in groups:
-        if g:
-            return select(ds, g[0])
-    return np.zeros(ds.sizes["time"]), "(no time series)", ""
+    """(values, name, units) of the plotted output: `variable` (a plots.select spec) or
+    `default_series`."""
+    spec = variable if variable is not None else default_series(ds)
+    if spec is None:
+        return np.zeros(ds.sizes["time"]), "(no time series)", ""
+    return select(ds, spec)
 
 
-def _num(a, digits: int = 9):
-    """JSON-friendly nested lists, rounded, non-finite values as null."""
+def _num(a, sig: int | None = None, step: float | None = None):
+    """JSON-friendly nested lists: rounded to `sig` significant digits or to multiples of
+    `step`, non-finite values as null."""
     a = np.asarray(a, dtype=float)
-    out = np.round(a, digits).tolist()
+    if step:
+        a = np.round(a / step) * step
+        a = np.round(a, max(0, -math.floor(math.log10(step)) + 1))
+    elif sig:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mag = np.where(a != 0, np.floor(np.log10(np.abs(np.where(a != 0, a, 1.0)))), 0.0)
+        f = 10.0 ** (sig - 1 - mag)
+        a = np.where(np.isfinite(a), np.round(a * f) / f, a)
 
     def fix(x):
         if isinstance(x, list):
             return [fix(y) for y in x]
         return x if math.isfinite(x) else None
 
-    return fix(out)
+    return fix(a.tolist())
+
+
+def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
+    """Tick positions at a 1, 2, 5 × 10^k spacing, about n of them over [lo, hi]."""
+    step = nice_floor(max(hi - lo, 1e-12) / n)
+    return [round(k * step, 12) for k in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
 
 
 def page_data(ds, *, title: str | None = None, variable: str | None = None,
-              scale: float = 1.0, max_frames: int = 2000) -> dict:
-    """The data embedded in the page (times, polylines per frame, joints, one series)."""
+              scale: float | None = None, max_frames: int = 2000) -> dict:
+    """The data embedded in the page: times, per frame the bodies (in their colours), link
+    nodes and joint places, the joint symbols, axes ticks, a scale bar and one series."""
+    check_drawable(ds)
     n_t = int(ds.sizes["time"])
     if n_t < 1:
         raise ValueError("the results have no saved times")
     idx = np.unique(np.linspace(0, n_t - 1, min(n_t, max(1, max_frames))).round().astype(int))
     t = np.asarray(ds["time"].values, dtype=float)
-    per_frame = [mechanism_lines(ds, int(i), scale) for i in idx]
-    names = _links(ds) + _rigid(ds)
-    lines = []
-    for k, name in enumerate(names):
-        kind = per_frame[0][k][2] if per_frame and k < len(per_frame[0]) else "link"
-        lines.append({"name": name, "kind": kind,
-                      "x": _num([fr[k][0] for fr in per_frame]),
-                      "y": _num([fr[k][1] for fr in per_frame])})
-    joints = None
-    if "joint_x" in ds:
-        joints = {"names": [str(s) for s in ds["joint"].values],
-                  "x": _num(ds["joint_x"].values[idx]), "y": _num(ds["joint_y"].values[idx])}
+    sc = scene(ds, idx, scale)
+    lims = extent(sc)
+    q = dict(step=1e-7 * sc.size)
+    colors = body_colors(len(sc.shapes))
+    bodies = [{"name": sh.name, "look": sh.look, "color": colors[sh.index],
+               "x": _num(sh.x, **q), "y": _num(sh.y, **q),
+               "nx": _num(sc.nodes[sh.name][..., 0], **q) if sh.kind == "link" else None,
+               "ny": _num(sc.nodes[sh.name][..., 1], **q) if sh.kind == "link" else None}
+              for sh in sc.shapes]
+    joints = [{"name": m.name, "type": m.type, "ground": m.ground,
+               "x": _num(m.x, **q), "y": _num(m.y, **q), "a": _num(m.angle, sig=7),
+               "cx": _num(m.cx, **q), "cy": _num(m.cy, **q),
+               "sym": joint_symbol(m, sc.symbol)} for m in sc.marks]
     vals, label, units = _series_choice(ds, variable)
-    lims = extent(ds, scale, indices=[int(i) for i in idx])
+    span = lims[1] - lims[0]
     return {"title": title or str(ds.attrs.get("title", "flexlink results")),
             "model": str(ds.attrs.get("model_name", "")),
-            "scale": float(scale),
-            "t": _num(t[idx], 12), "t_all": _num(t, 12),
-            "lines": lines, "joints": joints, "extent": _num(lims),
-            "series": {"name": label, "units": units, "v": _num(vals)}}
+            "scale": float(sc.scale), "scale_label": scale_label(sc.scale),
+            "t": _num(t[idx], sig=12), "t_all": _num(t, sig=12),
+            "bodies": bodies, "joints": joints, "extent": _num(lims, sig=9),
+            "xticks": _ticks(lims[0], lims[1]), "yticks": _ticks(lims[2], lims[3], 5),
+            "bar": nice_floor(span / 5), "symbol": sc.symbol,
+            "series": {"name": label, "units": units, "v": _num(vals, sig=9)}}
 
 
 _JS = r"""
@@ -105,59 +151,108 @@ _JS = r"""
     var nF = D.t.length;
     slider.min = 0; slider.max = nF - 1; slider.step = 1;
     var E = D.extent;
-    var COLORS = {link: "#1f77b4", rigid: "#7f7f7f"};
 
     function fmt(x) {
       if (x === null) return "—";
       var a = Math.abs(x);
       return (a !== 0 && (a < 1e-3 || a >= 1e5)) ? Number(x).toExponential(4) : Number(x).toPrecision(5);
     }
+    function tick(x) { return String(Number(x.toPrecision(6))); }
+
+    // world -> canvas: equal scales, room for the axes on the left and at the bottom
+    var W = mech.width, H = mech.height, PL = 58, PR = 14, PT = 26, PB = 40;
+    var sw = Math.min((W - PL - PR) / Math.max(E[1] - E[0], 1e-12),
+                      (H - PT - PB) / Math.max(E[3] - E[2], 1e-12));
+    var ox = PL + ((W - PL - PR) - sw * (E[1] - E[0])) / 2;
+    var oy = PB + ((H - PT - PB) - sw * (E[3] - E[2])) / 2;
+    function X(x) { return ox + sw * (x - E[0]); }
+    function Y(y) { return H - (oy + sw * (y - E[2])); }
+
+    function axes(c) {
+      var x0 = X(E[0]), x1 = X(E[1]), y0 = Y(E[2]), y1 = Y(E[3]);
+      c.font = "11px sans-serif"; c.lineWidth = 1;
+      D.xticks.forEach(function (v) {
+        c.strokeStyle = "#eeeeee"; c.beginPath(); c.moveTo(X(v), y0); c.lineTo(X(v), y1); c.stroke();
+        c.strokeStyle = "#555555"; c.beginPath(); c.moveTo(X(v), y0); c.lineTo(X(v), y0 + 5); c.stroke();
+        c.fillStyle = "#333333"; c.textAlign = "center"; c.fillText(tick(v), X(v), y0 + 16);
+      });
+      D.yticks.forEach(function (v) {
+        c.strokeStyle = "#eeeeee"; c.beginPath(); c.moveTo(x0, Y(v)); c.lineTo(x1, Y(v)); c.stroke();
+        c.strokeStyle = "#555555"; c.beginPath(); c.moveTo(x0 - 5, Y(v)); c.lineTo(x0, Y(v)); c.stroke();
+        c.fillStyle = "#333333"; c.textAlign = "right"; c.fillText(tick(v), x0 - 7, Y(v) + 4);
+      });
+      c.strokeStyle = "#888888"; c.strokeRect(x0, y1, x1 - x0, y0 - y1);
+      c.textAlign = "center"; c.fillText("x [m]", (x0 + x1) / 2, H - 6);
+      c.save(); c.translate(Math.max(12, x0 - 46), (y0 + y1) / 2); c.rotate(-Math.PI / 2);
+      c.fillText("y [m]", 0, 0); c.restore();
+      var bx = x1 - 12 - D.bar * sw, by = y1 + 16;             // scale bar, top right
+      c.strokeStyle = "#000000"; c.lineWidth = 2.5; c.beginPath();
+      c.moveTo(bx, by); c.lineTo(bx + D.bar * sw, by);
+      c.moveTo(bx, by - 4); c.lineTo(bx, by + 4); c.moveTo(bx + D.bar * sw, by - 4);
+      c.lineTo(bx + D.bar * sw, by + 4); c.stroke();
+      c.fillStyle = "#000000"; c.textAlign = "center";
+      c.fillText(tick(D.bar) + " m", bx + D.bar * sw / 2, by + 15);
+      c.textAlign = "left";
+    }
+
+    function path(c, xs, ys, close) {
+      c.beginPath();
+      var started = false;
+      for (var i = 0; i < xs.length; i++) {
+        if (xs[i] === null || ys[i] === null) continue;
+        if (!started) { c.moveTo(X(xs[i]), Y(ys[i])); started = true; }
+        else c.lineTo(X(xs[i]), Y(ys[i]));
+      }
+      if (close) c.closePath();
+    }
+
+    function symbol(c, J, k, z) {
+      J.sym.forEach(function (p) {
+        if ((p.z >= 4) !== z) return;
+        var child = p.at === "child";
+        var x = child ? J.cx[k] : J.x[k], y = child ? J.cy[k] : J.y[k], a = child ? 0 : J.a[k];
+        if (x === null || y === null) return;
+        var ca = Math.cos(a), sa = Math.sin(a);
+        var xs = p.pts.map(function (q) { return x + ca * q[0] - sa * q[1]; });
+        var ys = p.pts.map(function (q) { return y + sa * q[0] + ca * q[1]; });
+        c.lineWidth = p.lw * 1.2; c.strokeStyle = p.stroke;
+        if (p.kind === "circle") {
+          c.beginPath(); c.arc(X(xs[0]), Y(ys[0]), Math.max(p.r * sw, 2.5), 0, 2 * Math.PI);
+          c.fillStyle = p.fill; c.fill(); c.stroke();
+        } else {
+          path(c, xs, ys, p.kind === "poly");
+          if (p.fill) { c.fillStyle = p.fill; c.fill(); }
+          c.stroke();
+        }
+      });
+    }
 
     function drawMech(k) {
-      var c = mech.getContext("2d"), W = mech.width, H = mech.height, pad = 20;
+      var c = mech.getContext("2d");
       c.fillStyle = "#ffffff"; c.fillRect(0, 0, W, H);
-      var sx = (W - 2 * pad) / Math.max(E[1] - E[0], 1e-12);
-      var sy = (H - 2 * pad) / Math.max(E[3] - E[2], 1e-12);
-      var s = Math.min(sx, sy);
-      var ox = pad + ((W - 2 * pad) - s * (E[1] - E[0])) / 2;
-      var oy = pad + ((H - 2 * pad) - s * (E[3] - E[2])) / 2;
-      function X(x) { return ox + s * (x - E[0]); }
-      function Y(y) { return H - (oy + s * (y - E[2])); }
-      c.strokeStyle = "#e6e6e6"; c.lineWidth = 1;          // axes through the origin
-      c.beginPath(); c.moveTo(X(E[0]), Y(0)); c.lineTo(X(E[1]), Y(0));
-      c.moveTo(X(0), Y(E[2])); c.lineTo(X(0), Y(E[3])); c.stroke();
-      D.lines.forEach(function (L) {
-        var xs = L.x[k], ys = L.y[k];
-        c.strokeStyle = COLORS[L.kind] || "#1f77b4";
-        c.lineWidth = L.kind === "rigid" ? 5 : 3.5;
-        c.lineJoin = "round"; c.lineCap = "round";
-        c.beginPath();
-        for (var i = 0; i < xs.length; i++) {
-          if (xs[i] === null || ys[i] === null) continue;
-          if (i === 0) c.moveTo(X(xs[i]), Y(ys[i])); else c.lineTo(X(xs[i]), Y(ys[i]));
+      axes(c);
+      D.joints.forEach(function (J) { symbol(c, J, k, false); });
+      c.lineJoin = "round"; c.lineCap = "round";
+      D.bodies.forEach(function (B) {
+        var xs = B.x[k], ys = B.y[k];
+        if (B.look === "curve" || B.look === "bar") {
+          path(c, xs, ys, false);
+          c.strokeStyle = B.color; c.lineWidth = B.look === "bar" ? 7 : 3.5; c.stroke();
+        } else {
+          path(c, xs, ys, true);
+          c.globalAlpha = 0.85; c.fillStyle = B.color; c.fill(); c.globalAlpha = 1;
+          c.strokeStyle = "#000000"; c.lineWidth = 1; c.stroke();
         }
-        c.stroke();
-        if (L.kind === "link") {
-          c.fillStyle = "#08306b";
-          for (var j = 0; j < xs.length; j++) {
-            c.beginPath(); c.arc(X(xs[j]), Y(ys[j]), 2.5, 0, 2 * Math.PI); c.fill();
+        if (B.nx) {
+          c.fillStyle = "#000000";
+          for (var j = 0; j < B.nx[k].length; j++) {
+            c.beginPath(); c.arc(X(B.nx[k][j]), Y(B.ny[k][j]), 2, 0, 2 * Math.PI); c.fill();
           }
         }
       });
-      if (D.joints) {
-        var jx = D.joints.x[k], jy = D.joints.y[k];
-        for (var i = 0; i < jx.length; i++) {
-          c.beginPath(); c.arc(X(jx[i]), Y(jy[i]), 5, 0, 2 * Math.PI);
-          c.fillStyle = "#ffffff"; c.fill(); c.strokeStyle = "#000000"; c.lineWidth = 1.5;
-          c.stroke();
-        }
-      }
-      c.fillStyle = "#000000";                              // ground marker
-      c.beginPath(); c.moveTo(X(0), Y(0)); c.lineTo(X(0) - 7, Y(0) + 12);
-      c.lineTo(X(0) + 7, Y(0) + 12); c.closePath(); c.fill();
-      c.font = "13px sans-serif";
-      c.fillText(D.model + "   t = " + fmt(D.t[k]) + " s" +
-                 (D.scale !== 1 ? "   (deformation x" + D.scale + ")" : ""), 8, 16);
+      D.joints.forEach(function (J) { symbol(c, J, k, true); });
+      c.fillStyle = "#000000"; c.font = "13px sans-serif"; c.textAlign = "left";
+      c.fillText(D.model + "   t = " + fmt(D.t[k]) + " s   " + D.scale_label, PL, 16);
     }
 
     var S = D.series, T = D.t_all;
@@ -210,7 +305,7 @@ _JS = r"""
       statusEl.setAttribute("data-frame", String(k));
       statusEl.setAttribute("data-time", String(D.t[k]));
       if (statusEl.getAttribute("data-status") !== "error") {
-        statusEl.setAttribute("data-status", "ok"); statusEl.textContent = "ok";
+        statusEl.setAttribute("data-status", "ok"); statusEl.textContent = "";
       }
     }
 
@@ -252,17 +347,18 @@ canvas {{ display: block; background: #fff; border: 1px solid #ccc; margin: 6px 
 #controls {{ display: flex; align-items: center; gap: 10px; width: 720px; }}
 #slider {{ flex: 1; }}
 #tlabel {{ font-size: 13px; font-family: monospace; }}
-#status {{ font-size: 11px; color: #888; }}
+#status {{ font-size: 12px; color: #b00020; }}
+#status:empty {{ display: none; }}
 </style>
 </head>
 <body>
 <h3 style="margin:4px 0">{title}</h3>
-<canvas id="mech" width="720" height="400"></canvas>
+<canvas id="mech" width="720" height="440"></canvas>
 <div id="controls"><button id="play" type="button">play</button>
 <input id="slider" type="range" min="0" max="0" step="1" value="0" aria-label="time frame"></div>
 <div id="tlabel"></div>
 <canvas id="plot" width="720" height="210"></canvas>
-<div id="status" data-status="loading">loading</div>
+<div id="status" data-status="loading"></div>
 <script type="application/json" id="flexlink-data">{blob}</script>
 <script>{_JS}</script>
 </body>
@@ -271,15 +367,14 @@ canvas {{ display: block; background: #fff; border: 1px solid #ccc; margin: 6px 
 
 
 def write_html(ds, path, title: str | None = None, *, variable: str | None = None,
-               scale: float = 1.0, max_frames: int = 2000) -> Path:
+               scale: float | None = None, max_frames: int = 2000) -> Path:
     """Write a standalone interactive HTML page of the results `ds` to `path` (atomically:
     temp file in the same folder + os.replace). `variable`: the plotted output (a
-    `flexlink.viz.plots.select` spec, default the first non-zero ``*_tip_transverse``);
-    `scale`: magnification of the elastic displacements; at most `max_frames` frames (evenly
-    spaced over the saved times). Returns the path."""
+    `flexlink.viz.plots.select` spec, default `default_series`: the first transverse
+    deflection that is not identically zero); `scale`: magnification of the elastic
+    displacements (None: automatic, `flexlink.viz.geometry.auto_scale`; 1: true scale); at
+    most `max_frames` frames (evenly spaced over the saved times). Returns the path."""
     path = Path(path)
-    if not math.isfinite(scale):
-        raise ValueError(f"scale must be a finite number, got {scale}")
     text = render_html(page_data(ds, title=title, variable=variable, scale=scale,
                                  max_frames=max_frames))
     path.parent.mkdir(parents=True, exist_ok=True)
