@@ -286,7 +286,7 @@ def scene(ds, indices=None, scale: float | None = None) -> Scene:
             ang = pa[:, j, 2] + axis[j]
             e = np.stack([np.cos(ang), np.sin(ang)], -1)
             travel = np.sum((ca[:, j, :2] - pa[:, j, :2]) * e, axis=-1)
-            guide = (float(min(travel.min(), 0.0)) - 2 * h, float(travel.max()) + 2 * h)
+            guide = (float(travel.min()) - 2 * h, float(travel.max()) + 2 * h)
         marks.append(Mark(str(ds["joint"].values[j]), jt, ground, bool(ds["joint_cut"].values[j]),
                           pa[:, j, 0], pa[:, j, 1], ang, guide, ca[:, j, 0], ca[:, j, 1]))
     return Scene(shapes, nodes, marks, s, size, h)
