@@ -95,6 +95,10 @@ def test_html_page_in_headless_chromium(base, tmp_path):
         shots[k] = _png_stats(png)
     for k, dom in doms.items():
         assert 'data-status="ok"' in dom, dom[-3000:]
+        assert re.search(r'id="status"[^>]*></div>', dom), "the status shows text: " + dom[-3000:]
+        # the plotted output is the beam's tip deflection, drawn at a stated deformation scale
+        assert 'data-series="beam_tip_transverse"' in dom and "beam_tip_transverse = " in dom
+        assert float(re.search(r'data-scale="([^"]+)"', dom).group(1)) >= 1
         assert f'data-frame="{k}"' in dom
         assert re.search(rf'id="slider"[^>]*value="{k}"', dom), dom[-3000:]
         assert f"frame {k} / {last}" in dom
@@ -110,6 +114,31 @@ def test_html_page_in_headless_chromium(base, tmp_path):
     bad.write_text(text.replace('id="flexlink-data">{', 'id="flexlink-data">{oops'))
     r, _ = _chrome(exe, tmp_path / "profile", "--dump-dom", bad.as_uri())
     assert 'data-status="error"' in r.stdout
+
+
+def test_html_page_of_a_mechanism_with_rigid_bodies_and_a_guide(tmp_path):
+    """The slider-crank's page (crank, elastic rod, slider block on a ground guide) renders
+    without console errors and plots the rod's transverse deflection by default (its chord
+    reference fixes the tip, so a node that moves), not the tip's axial noise."""
+    exe = _chromium()
+    import flexlink as fl
+    from flexlink.library import slider_crank
+    from flexlink.results.dataset import to_dataset
+    from flexlink.viz.html import write_html
+
+    mech = slider_crank(elements=4)
+    ds = to_dataset(fl.simulate(mech.compile(), 2e-3, 1e-5, save_every=20), mech)
+    page = write_html(ds, tmp_path / "crank.html")
+    png = tmp_path / "crank.png"
+    r, errors = _chrome(exe, tmp_path / "profile", f"--screenshot={png}", page.as_uri())
+    assert png.exists() and not errors, (errors, r.stderr[-2000:])
+    r, errors = _chrome(exe, tmp_path / "profile", "--dump-dom", f"{page.as_uri()}#frame=5")
+    assert r.returncode == 0 and not errors, errors
+    assert 'data-status="ok"' in r.stdout and 'data-frame="5"' in r.stdout, r.stdout[-3000:]
+    assert re.search(r'data-series="rod_transverse\[\d\]"', r.stdout), r.stdout[-3000:]
+    assert float(re.search(r'data-scale="([^"]+)"', r.stdout).group(1)) > 1
+    _, colours, non_white = _png_stats(png)
+    assert colours > 50 and non_white > 0.02, (colours, non_white)
 
 
 # --- SIGKILL during `flexlink run -o` -----------------------------------------------------------

@@ -3,7 +3,8 @@ slider and a time-series plot of one output with a marker at the current time.
 
 The page works offline: no CDN, no server; the data are embedded as JSON and drawn on two
 canvases by inline JavaScript. ``page.html#frame=K`` opens it at frame K. After each redraw the
-page writes its state into the DOM (``#status`` ``data-status="ok"``, ``data-frame``, the slider's
+page writes its state into the DOM (``#status`` ``data-status="ok"``, ``data-frame``,
+``data-scale`` (the deformation scale), ``data-series`` (the plotted output), the slider's
 ``value`` attribute, the time label and the document title), so a headless browser's
 ``--dump-dom`` shows it (the status shows no text unless there is an error); a JavaScript
 error sets ``data-status="error"``, shows the message and sets the title to ``ERROR: ...``.
@@ -304,6 +305,8 @@ _JS = r"""
       document.title = D.title + " — " + txt;
       statusEl.setAttribute("data-frame", String(k));
       statusEl.setAttribute("data-time", String(D.t[k]));
+      statusEl.setAttribute("data-scale", String(D.scale));
+      statusEl.setAttribute("data-series", S.name);
       if (statusEl.getAttribute("data-status") !== "error") {
         statusEl.setAttribute("data-status", "ok"); statusEl.textContent = "";
       }
