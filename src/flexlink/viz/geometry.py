@@ -16,6 +16,7 @@ import numpy as np
 
 SYMBOL = 0.035   # joint symbols and slider blocks, as a fraction of the mechanism size
 TARGET = 0.10    # automatic scale: largest elastic displacement drawn at most this fraction
+ROUND_OFF = 1e-9  # elastic displacements below this fraction of the size are not magnified
 
 
 class Shape(NamedTuple):
@@ -204,12 +205,13 @@ def nice_floor(x: float) -> float:
 def auto_scale(ds, target: float = TARGET) -> float:
     """The deformation scale of a picture: the largest 1, 2 or 5 × 10^k that draws the largest
     elastic displacement at most `target` (10 %) of the mechanism's size — so between 4 % and
-    10 % of it — and 1 (true scale) when the deformation is that large already."""
+    10 % of it — and 1 (true scale) when the deformation is that large already, or below
+    ROUND_OFF of the size (nothing but round-off to magnify)."""
     check_drawable(ds)
-    d = max_elastic_displacement(ds)
-    if not d > 0:
+    d, size = max_elastic_displacement(ds), mechanism_size(ds)
+    if not d > ROUND_OFF * size:
         return 1.0
-    raw = target * mechanism_size(ds) / d
+    raw = target * size / d
     return 1.0 if raw < 2.0 else nice_floor(raw)
 
 

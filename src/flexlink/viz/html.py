@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from ..io.netcdf import atomic_write_bytes
-from .geometry import (body_colors, check_drawable, extent, mechanism_size, nice_floor,
-                       scale_label, scene)
+from .geometry import (ROUND_OFF, body_colors, check_drawable, extent, mechanism_size,
+                       nice_floor, scale_label, scene)
 from .plots import select
 from .symbols import joint_symbol
 
@@ -42,7 +42,7 @@ def default_series(ds) -> str | None:
     angle or position that moves, else any time series; None when there is none."""
     links = [n for n in ds.attrs.get("links", "").split(", ") if n]
     try:
-        tol = 1e-9 * mechanism_size(ds)
+        tol = ROUND_OFF * mechanism_size(ds)
     except ValueError:
         tol = 0.0
     for link in links:
