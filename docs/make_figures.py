@@ -97,18 +97,26 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=None, help="folder for results and pages")
     ap.add_argument("--reuse", action="store_true", help="draw existing results in --work")
     args = ap.parse_args(argv)
+    if args.work is None:
+        with tempfile.TemporaryDirectory(prefix="flexlink-figures-") as tmp:
+            return make(Path(tmp), reuse=False)
+    args.work.mkdir(parents=True, exist_ok=True)
+    return make(args.work, reuse=args.reuse)
+
+
+def make(work: Path, reuse: bool) -> int:
+    """Run the examples into `work` (or draw the results there again with `reuse`) and write
+    the figures."""
     import numpy as np
 
     from flexlink.io.netcdf import load_results
     from flexlink.viz.html import write_html
 
-    work = args.work or Path(tempfile.mkdtemp(prefix="flexlink-figures-"))
-    work.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(parents=True, exist_ok=True)
     exe = chromium()
     for name, t_end, times in EXAMPLES:
         nc = work / f"{name}.nc"
-        if not (args.reuse and nc.exists()):
+        if not (reuse and nc.exists()):
             flexlink("run", ROOT / "examples" / f"{name}.toml", "--t-end", t_end, "--quiet",
                      "-o", nc)
         ds = load_results(nc)
