@@ -21,7 +21,10 @@ Variables (every one has ``units`` and ``long_name``):
   and, with stresses, the section forces of `flexlink.results.stresses`;
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
 - ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time);
-- where the energy balance was evaluated, its terms (`energy_histories`) [J].
+- where the energy balance was evaluated, its terms (`energy_histories`) [J];
+- the drawing geometry of `flexlink.results.drawing` (the chain of bodies and their placements,
+  the links' node frames and centre lines, rigid-body outlines, joint types, places and axes),
+  from which pictures magnify the deformation without the model.
 
 Attributes of a transient result also hold ``initial``, the state the run started from
 ("undeformed", "static" or "steady"), and its initial (assembled) state: for every joint
@@ -47,6 +50,7 @@ import numpy as np
 from .._version import __version__
 from ..kane.kinematics import body_frame_list, nodal_vectors, parent_attachment, stack
 from ..spec import JOINT_TYPES, RigidBody
+from .drawing import drawing_variables
 from .load_outputs import load_histories
 from .reactions import reaction_histories
 from .solution import StaticSolution
@@ -267,6 +271,11 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                            {"long_name": "joint name"})
         dv["joint_x"] = da(jplaces[..., 0], ("time", "joint"), "m", "ground x of joints")
         dv["joint_y"] = da(jplaces[..., 1], ("time", "joint"), "m", "ground y of joints")
+
+    if top.bodies:
+        dcoords, dvars = drawing_variables(model, q)
+        coords.update(dcoords)
+        dv.update(dvars)
 
     if top.n_constraints:
         coords["constraint"] = ("constraint", np.arange(top.n_constraints),
