@@ -140,6 +140,28 @@ def _open_results(path: Path):
         raise typer.Exit(2)
 
 
+def _one_variant(ds, variant: Optional[int]):
+    """A run-file view of a results file: a sweep file's variant `variant` (required there),
+    or the file itself."""
+    if "variant" not in ds.dims:
+        if variant is not None:
+            typer.echo("error: --variant is for sweep files (this file has no variants)",
+                       err=True)
+            raise typer.Exit(2)
+        return ds
+    n = ds.sizes["variant"]
+    if variant is None or not 0 <= variant < n:
+        from .viz.plots import variant_label
+
+        typer.echo(f"error: this is a sweep file of {n} variants: pick one with --variant K "
+                   f"(0..{n - 1}), e.g. {variant_label(ds, 0)}", err=True)
+        raise typer.Exit(2)
+    return ds.isel(variant=variant)
+
+
+_VARIANT_HELP = "sweep files: the variant to draw (0-based)"
+
+
 @app.command()
 def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_version = 1)")):
     """Check a model file and list every problem (syntax, types, missing or unknown keys,
@@ -332,9 +354,18 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
                                                "4-10 % of the mechanism's size; 1: true "
                                                "scale)"),
          color: str = typer.Option("body", "--color", help="snapshot colours: body (one per "
-                                   "body) or stress (links by |fibre stress|)")):
-    """Plot named outputs over time (one panel each), or a snapshot of the mechanism."""
-    from .viz.plots import plot_series
+                                   "body) or stress (links by |fibre stress|)"),
+         variants: Optional[str] = typer.Option(None, "--variants", help="sweep files: the "
+                                                "variants to overlay, all (default) or "
+                                                "indices like 0,3,5"),
+         against: Optional[str] = typer.Option(None, "--against", help="sweep files: plot "
+                                               "one number per variant (see --reduce) "
+                                               "against this parameter, e.g. rod.diameter"),
+         reduce: str = typer.Option("peak", "--reduce", help="with --against: peak (max of "
+                                    "the magnitude), max, min, final or mean over time")):
+    """Plot named outputs over time (one panel each; a sweep file overlays its variants), one
+    output against a sweep parameter, or a snapshot of the mechanism."""
+    from .viz.plots import plot_against, plot_series
     from .viz.plots import snapshot as snap
 
     ds = _open_results(results)
@@ -343,7 +374,7 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
         for n in ds.data_vars:
             v = ds[n]
             if "time" in v.dims:
-                extra = [f"{d}={v.sizes[d]}" for d in v.dims if d != "time"]
+                extra = [f"{d}={v.sizes[d]}" for d in v.dims if d not in ("time", "variant")]
                 typer.echo(f"  {n}{'[K] (' + ', '.join(extra) + ')' if extra else ''}  "
                            f"[{v.attrs.get('units', '')}]  {v.attrs.get('long_name', '')}")
         if output is None:
@@ -355,9 +386,14 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
         raise typer.Exit(2)
     try:
         if snapshot:
-            snap(ds, output, time=at_time, scale=scale, color=color)
+            one = variants if variants is None else int(variants)
+            snap(_one_variant(ds, one), output, time=at_time, scale=scale, color=color)
+        elif against is not None:
+            if len(variables) != 1:
+                raise ValueError("--against plots one output: name exactly one variable")
+            plot_against(ds, variables[0], against, output, reduce=reduce)
         else:
-            plot_series(ds, variables, output)
+            plot_series(ds, variables, output, variants=variants)
     except (KeyError, ValueError) as exc:
         typer.echo(f"error: {exc.args[0] if exc.args else exc}", err=True)
         raise typer.Exit(2)
@@ -377,11 +413,12 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
                                                   "drawn at 4-10 % of the mechanism's size; "
                                                   "1: true scale)"),
             color: str = typer.Option("body", "--color", help="body (one colour per body) or "
-                                      "stress (links coloured by |fibre stress|)")):
+                                      "stress (links coloured by |fibre stress|)"),
+            variant: Optional[int] = typer.Option(None, "--variant", help=_VARIANT_HELP)):
     """Animate the mechanism over the saved times (GIF or MP4)."""
     from .viz.animate import animate as anim
 
-    ds = _open_results(results)
+    ds = _one_variant(_open_results(results), variant)
     if frames < 1:
         typer.echo(f"error: --frames must be ≥ 1, got {frames}", err=True)
         raise typer.Exit(2)
@@ -401,11 +438,12 @@ def export(results: Path = typer.Argument(..., help="results file (.nc) from `fl
            scale: float = typer.Option(1.0, "--scale", help="magnification of the elastic "
                                        "displacements in the point positions (default 1: "
                                        "true positions; the pictures' magnification, "
-                                       "children placed on their magnified parents)")):
+                                       "children placed on their magnified parents)"),
+           variant: Optional[int] = typer.Option(None, "--variant", help=_VARIANT_HELP)):
     """Export results as VTK: one .vtu per saved time (meshio) and a .pvd collection."""
     from .io.vtk import export_vtu
 
-    ds = _open_results(results)
+    ds = _one_variant(_open_results(results), variant)
     try:
         p = export_vtu(ds, vtu, every=every, scale=scale)
     except (ValueError, OSError) as exc:
@@ -429,12 +467,13 @@ def html(results: Path = typer.Argument(..., help="results file (.nc) from `flex
          scale: Optional[float] = typer.Option(None, "--scale", help="magnification of the "
                                                "elastic displacements (default: automatic, "
                                                "the largest drawn at 4-10 % of the "
-                                               "mechanism's size; 1: true scale)")):
+                                               "mechanism's size; 1: true scale)"),
+         variant: Optional[int] = typer.Option(None, "--variant", help=_VARIANT_HELP)):
     """Write an interactive HTML page: the moving mechanism with a time slider and a plot of one
     output with a marker at the current time (no server, no internet needed)."""
     from .viz.html import write_html
 
-    ds = _open_results(results)
+    ds = _one_variant(_open_results(results), variant)
     try:
         p = write_html(ds, output, title=title, variable=variable, scale=scale)
     except (KeyError, ValueError, OSError) as exc:

@@ -38,6 +38,7 @@ import numpy as np
 
 from .analyses.sweep import (SweepResult, batch_shape, build_variants, gather_variants, sweep,
                              variant_warnings, variants)
+from .results.sweep_dataset import sweep_dataset, variant_datasets
 from .errors import FlexlinkValidityWarning, ModelError, Problem
 from .integrators.codes import TASK_FAILED, Code
 from .integrators.generalized_alpha import GeneralizedAlpha
@@ -121,11 +122,13 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
                 allow_redundant=bool(settings.get("allow_redundant", False)),
                 batch_size=max(pad_to, n), monitors=None)
     res.warnings = variant_warnings(res, monitors, only=range(n), emit=False)
+    datasets = (variant_datasets(res, range(n)) if settings.get("outputs", False)
+                else [None] * n)
     return {"indices": np.asarray(indices, dtype=np.int64), "t": res.t, "q": res.q[:n],
             "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
             "fail_t": res.failure_time[:n], "its": res.newton_iterations[:n],
             "message": list(res.message[:n]), "warnings": res.warnings[:n],
-            "pid": os.getpid()}
+            "datasets": datasets, "pid": os.getpid()}
 
 
 def _worker_env() -> dict:
@@ -217,7 +220,9 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
         workers: or the number of worker processes of an embedded LocalCluster on loopback;
         client: or an existing `distributed.Client`. None of them: in-process, chunk by chunk.
         batch_size: variants per chunk (one task, one vmapped batch).
-        outputs: add <link>_tip_axial / <link>_tip_transverse [m] per variant.
+        outputs: write every named output of a run file per variant (the schema of
+            `flexlink run`'s files plus the `variant` dimension, `flexlink.results.
+            sweep_dataset`; made on the workers); False: the states q, q̇, λ only.
         progress: called as progress(finished variants, total) after each chunk.
         stats: a dict to fill with the run's figures: n_variants, n_chunks, n_steps (per
             variant), wall_s, variant_steps_per_s, chunk_pids {chunk: pid of the process that
@@ -242,6 +247,7 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                           batch_size=batch_size)
     text, label, settings, vs, models = (plan.text, plan.label, plan.settings, plan.variants,
                                          plan.models)
+    settings = dict(settings, outputs=bool(outputs))
     chunks, chunk_vals, pad, names = plan.chunks, plan.chunk_values, plan.pad, plan.names
     n_var = len(vs)
     results: list[dict] = []
@@ -334,13 +340,15 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
             warnings.warn(f"variant {k}: {w['message']}", FlexlinkValidityWarning,
                           stacklevel=2)
     message = arrays["message"]
-    outs = {}
-    if outputs:
-        for lt in models[0].top.links:
-            for j, comp in enumerate(("axial", "transverse")):
-                outs[f"{lt.name}_tip_{comp}"] = (
-                    lambda s, n=lt.name, j=j: s.node_displacement(n, "tip")[:, j])
-    ds = res.to_dataset(outputs=outs)   # a failed task's variants: NaN states and outputs
+    if outputs:      # the run file's schema, each variant's part made on its worker
+        per = [None] * n_var
+        for r in results:
+            for k, d in zip(r["indices"], r.get("datasets") or [None] * len(r["indices"])):
+                per[int(k)] = d
+        ds = (sweep_dataset(res, parts=per) if any(d is not None for d in per)
+              else res.to_dataset())
+    else:
+        ds = res.to_dataset()           # states only
     ds["message"] = ("variant", np.asarray(message, dtype=object),
                      {"long_name": "failure message (empty: completed)"})
     wall = time.perf_counter() - t_start

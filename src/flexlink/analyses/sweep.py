@@ -91,7 +91,8 @@ class SweepResult:
         (NaN where completed); newton_iterations: (n_var, n_s − 1) per saved block;
         models: the compiled Model of each variant; message: per-variant failure text;
         warnings: per variant, the validity monitors' findings (a list of `ValidityWarning`
-        dicts, `ValidityWarning.as_dict`; empty lists where the monitors were off).
+        dicts, `ValidityWarning.as_dict`; empty lists where the monitors were off);
+        energy_balances: {variant: its `EnergyBalance`} where the monitors evaluated one.
     """
 
     parameters: dict[str, np.ndarray]
@@ -109,6 +110,7 @@ class SweepResult:
     mechanisms: list = field(default_factory=list)
     message: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
+    energy_balances: dict = field(default_factory=dict)
 
     @property
     def n_variants(self) -> int:
@@ -294,7 +296,10 @@ def variant_warnings(res: SweepResult, monitors: Monitors | None, only=None,
         if sol is None or sol.t.size < 2:
             out.append([])
             continue
-        found = check_validity(sol, monitors).warnings
+        val = check_validity(sol, monitors)
+        found = val.warnings
+        if val.energy_balance is not None:
+            res.energy_balances[k] = val.energy_balance
         for w in found if emit else ():
             warnings.warn(f"variant {k} ({_values_text(res.values(k))}): {w.message}",
                           FlexlinkValidityWarning, stacklevel=3)

@@ -68,8 +68,8 @@ def check_drawable(ds) -> None:
     """Raise ValueError saying why `ds` cannot be drawn (a sweep file, or a file without the
     drawing geometry)."""
     if "variant" in ds.dims:
-        raise ValueError("this is a sweep file (variant x time): it holds the states, not the "
-                         "drawing geometry; run one variant with `flexlink run` to draw it")
+        raise ValueError("this is a sweep file (variant x time): draw one variant of it "
+                         "(--variant K on the command line, ds.isel(variant=K) in Python)")
     if "body_placement" not in ds:
         raise ValueError("the results file has no drawing geometry (written by an older "
                          "flexlink, or a model without bodies); run the model again")

@@ -52,24 +52,109 @@ def select(ds, spec: str):
     return np.asarray(v.values), label, v.attrs.get("units", "")
 
 
-def plot_series(ds, specs: list[str], path, *, title: str | None = None) -> Path:
-    """Plot named outputs over time, one panel per variable (shared time axis); the format
-    follows the suffix of `path` (.png, .svg or .pdf)."""
+def parse_variants(ds, spec: str | None) -> list[int]:
+    """Variant indices of a sweep file from ``all`` (default), ``K`` or ``K1,K2,...``."""
+    if "variant" not in ds.dims:
+        if spec not in (None, "all"):
+            raise ValueError("--variants needs a sweep file (this results file has no "
+                             "'variant' dimension)")
+        return []
+    n = ds.sizes["variant"]
+    if spec in (None, "all"):
+        return list(range(n))
+    try:
+        out = [int(x) for x in spec.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--variants must be 'all' or indices like 0,3,5, got {spec!r}") \
+            from None
+    bad = [k for k in out if not 0 <= k < n]
+    if bad or not out:
+        raise ValueError(f"--variants {spec!r}: the file has variants 0..{n - 1}")
+    return out
+
+
+def variant_label(ds, k: int) -> str:
+    """'variant k: p1 = v1, ...' from the parameter coordinates of a sweep file."""
+    pars = [c for c in ds.coords if ds[c].dims == ("variant",) and c != "variant"]
+    vals = ", ".join(f"{c} = {float(ds[c].values[k]):.4g}" for c in pars)
+    return f"variant {k}" + (f": {vals}" if vals else "")
+
+
+def plot_series(ds, specs: list[str], path, *, title: str | None = None,
+                variants: str | None = None) -> Path:
+    """Plot named outputs over time, one panel per variable (shared time axis); for a sweep
+    file one line per variant of `variants` ('all', default, or 'K1,K2,...'), labelled with
+    its parameter values. The format follows the suffix of `path` (.png, .svg or .pdf)."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f"unsupported picture format {path.suffix!r}; use one of {FORMATS}")
-    data = [select(ds, s) for s in specs]
-    if not data:
+    if not specs:
         raise ValueError("give at least one variable to plot")
+    ks = parse_variants(ds, variants)
+    views = [(ds.isel(variant=k), variant_label(ds, k)) for k in ks] or [(ds, None)]
+    data = [[select(v, s) for s in specs] for v, _ in views]
     plt = _plt()
     t = np.asarray(ds["time"].values)
-    fig, axes = plt.subplots(len(data), 1, sharex=True, squeeze=False,
-                             figsize=(7, 2.2 + 1.8 * len(data)))
-    for ax, (y, label, units) in zip(axes[:, 0], data):
-        ax.plot(t, y, lw=1.2)
+    fig, axes = plt.subplots(len(specs), 1, sharex=True, squeeze=False,
+                             figsize=(7, 2.2 + 1.8 * len(specs)))
+    for j, ax in enumerate(axes[:, 0]):
+        for (_, lab), series in zip(views, data):
+            ax.plot(t, series[j][0], lw=1.2, label=lab)
+        _, label, units = data[0][j]
         ax.set_ylabel(f"{label}\n[{units}]" if units else label, fontsize=8)
         ax.grid(True, alpha=0.3)
+        if views[0][1] is not None and j == 0 and len(views) <= 12:
+            ax.legend(fontsize=7)
     axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title or ds.attrs.get("title", ""), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+REDUCTIONS = {"peak": lambda y: np.nanmax(np.abs(y)), "max": np.nanmax, "min": np.nanmin,
+              "final": lambda y: y[np.isfinite(y)][-1] if np.any(np.isfinite(y)) else np.nan,
+              "mean": np.nanmean}
+
+
+def against_parameter(ds, spec: str, parameter: str, reduce: str = "peak"):
+    """(x, y, label, units): one number per variant of a sweep file, `reduce` ('peak' =
+    max |·|, 'max', 'min', 'final', 'mean') of the output `spec` over time, against the
+    parameter coordinate `parameter` (sorted by it; failed variants are NaN)."""
+    if "variant" not in ds.dims:
+        raise ValueError("--against needs a sweep file (this results file has no 'variant' "
+                         "dimension)")
+    if parameter not in ds.coords or ds[parameter].dims != ("variant",):
+        known = [c for c in ds.coords if ds[c].dims == ("variant",) and c != "variant"]
+        raise KeyError(f"no parameter {parameter!r} in the sweep file; its parameters: "
+                       f"{', '.join(known)}")
+    if reduce not in REDUCTIONS:
+        raise ValueError(f"--reduce must be one of {', '.join(REDUCTIONS)}, got {reduce!r}")
+    x = np.asarray(ds[parameter].values, dtype=float)
+    y, label, units = [], spec, ""
+    for k in range(ds.sizes["variant"]):
+        v, label, units = select(ds.isel(variant=k), spec)
+        ok = "code" not in ds or int(ds["code"].values[k]) == 0
+        y.append(float(REDUCTIONS[reduce](np.asarray(v, dtype=float))) if ok else np.nan)
+    order = np.argsort(x)
+    return x[order], np.asarray(y)[order], f"{reduce} of {label}", units
+
+
+def plot_against(ds, spec: str, parameter: str, path, *, reduce: str = "peak",
+                 title: str | None = None) -> Path:
+    """Plot one number per variant (`against_parameter`) against a sweep parameter, e.g. the
+    peak midpoint deflection against the rod diameter."""
+    path = Path(path)
+    if path.suffix.lower() not in FORMATS:
+        raise ValueError(f"unsupported picture format {path.suffix!r}; use one of {FORMATS}")
+    x, y, label, units = against_parameter(ds, spec, parameter, reduce)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot(x, y, "o-", lw=1.2)
+    ax.set_xlabel(parameter)
+    ax.set_ylabel(f"{label} [{units}]" if units else label)
+    ax.grid(True, alpha=0.3)
     fig.suptitle(title or ds.attrs.get("title", ""), fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
