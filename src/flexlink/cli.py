@@ -141,7 +141,12 @@ def _open_results(path: Path):
 
 
 @app.command()
-def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_version = 1)")):
+def check(model_file: Optional[Path] = typer.Argument(None, help="model file (TOML, "
+                                                      "schema_version = 1)"),
+          explain: Optional[str] = typer.Option(None, "--explain", help="print the reference "
+                                                "entry of a model-file key instead (e.g. EI, "
+                                                "elastic_link.EI, joint.angle; see "
+                                                "docs/model-file.md)")):
     """Check a model file and list every problem (syntax, types, missing or unknown keys,
     unknown names, non-physical values) with how to fix it, then whether its loops can close:
     at t = 0 and over one period of the drives (rigid kinematics; a loop of rigid bodies that
@@ -150,6 +155,11 @@ def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_
     from .io.runner import check_loops, load_checked
 
     con = _console()
+    if explain is not None:
+        raise typer.Exit(_explain(con, explain))
+    if model_file is None:
+        typer.echo("error: give the model file to check (or --explain KEY)", err=True)
+        raise typer.Exit(2)
     loaded = load_checked(con, model_file)
     if loaded is None:
         raise typer.Exit(2)
@@ -159,6 +169,23 @@ def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
               f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",
               markup=False)
+
+
+def _explain(con, query: str) -> int:
+    """Print the reference entries a key names (`flexlink.io.reference.explain`); the exit
+    code (2 when it names none)."""
+    from .io.reference import explain, suggestions
+
+    found = explain(query)
+    if not found:
+        near = suggestions(query)
+        typer.echo(f"error: {query!r} is not a model-file key" + (
+            f"; did you mean: {', '.join(near)}?" if near else " (docs/model-file.md lists "
+            "them all)"), err=True)
+        return 2
+    for i, e in enumerate(found):
+        con.print(("\n" if i else "") + e.text(), markup=False)
+    return 0
 
 
 @app.command()

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 from pydantic import BaseModel, ConfigDict
 
 from .errors import Problem
+from .keys import key
 
 
 def _rates(position, t):
@@ -92,9 +93,10 @@ class ConstantSpeed(DriveLaw):
         initial: θ(0).
     """
 
-    law: Literal["constant_speed"] = "constant_speed"
-    speed: float
-    initial: float = 0.0
+    law: Literal["constant_speed"] = key("constant_speed", unit="", default_text="required", doc="the drive law")
+    speed: float = key(unit="rad/s or m/s", doc="the constant speed (rad/s on a revolute "
+                       "joint, m/s on a prismatic one)")
+    initial: float = key(0.0, unit="rad or m", doc="the value θ(0) at t = 0")
 
     def __init__(self, speed: float | None = None, initial: float = 0.0, **kw):
         super().__init__(**({"speed": speed} if speed is not None else {}), initial=initial,
@@ -115,10 +117,12 @@ class SpinUp(DriveLaw):
         initial: θ(0) [rad].
     """
 
-    law: Literal["spin_up"] = "spin_up"
-    final_speed: float
-    spin_up_time: float
-    initial: float = 0.0
+    law: Literal["spin_up"] = key("spin_up", unit="", default_text="required", doc="the drive law")
+    final_speed: float = key(unit="rad/s or m/s", doc="the speed ω_s reached at "
+                             "spin_up_time and kept after it")
+    spin_up_time: float = key(unit="s", allowed="> 0", doc="the time T_s of the smooth "
+                              "spin-up from rest")
+    initial: float = key(0.0, unit="rad or m", doc="the value θ(0) at t = 0")
 
     def __init__(self, final_speed: float | None = None, spin_up_time: float | None = None,
                  initial: float = 0.0, **kw):
@@ -147,11 +151,12 @@ class SmoothStep(DriveLaw):
         start_time, end_time: [s], end_time > start_time.
     """
 
-    law: Literal["smooth_step"] = "smooth_step"
-    start_value: float = 0.0
-    end_value: float
-    start_time: float = 0.0
-    end_time: float
+    law: Literal["smooth_step"] = key("smooth_step", unit="", default_text="required", doc="the drive law")
+    start_value: float = key(0.0, unit="rad or m", doc="θ until start_time")
+    end_value: float = key(unit="rad or m", doc="θ from end_time on")
+    start_time: float = key(0.0, unit="s", allowed="≥ 0", doc="when the step starts")
+    end_time: float = key(unit="s", allowed="> start_time", doc="when the step ends (zero "
+                          "speed and acceleration at both ends)")
 
     def __init__(self, start_value: float = 0.0, end_value: float | None = None,
                  start_time: float = 0.0, end_time: float | None = None, **kw):
@@ -182,11 +187,12 @@ class SmoothStep(DriveLaw):
 class Harmonic(DriveLaw):
     """θ(t) = mean + amplitude · sin(frequency · t + phase); frequency in [rad/s]."""
 
-    law: Literal["harmonic"] = "harmonic"
-    amplitude: float
-    frequency: float
-    mean: float = 0.0
-    phase: float = 0.0
+    law: Literal["harmonic"] = key("harmonic", unit="", default_text="required", doc="the drive law")
+    amplitude: float = key(unit="rad or m", doc="the amplitude of θ about mean")
+    frequency: float = key(unit="rad/s", allowed="> 0", doc="the angular frequency (2π "
+                           "times the frequency in Hz)")
+    mean: float = key(0.0, unit="rad or m", doc="the mean value of θ")
+    phase: float = key(0.0, unit="rad", doc="the phase at t = 0")
 
     def __init__(self, amplitude: float | None = None, frequency: float | None = None,
                  mean: float = 0.0, phase: float = 0.0, **kw):

@@ -23,6 +23,7 @@ from typing import Any, Callable, ClassVar
 from pydantic import field_validator
 
 from .items import At, Drive, Item
+from .keys import key
 
 __all__ = ["Actuator", "Bushing", "ForceElement", "SpringDamper", "FORCE_ELEMENTS"]
 
@@ -36,10 +37,13 @@ class ForceElement(Item):
     kind: ClassVar[str] = ""
     n_measure: ClassVar[int] = 1
 
-    body_a: str
-    at_a: At = (0.0, 0.0)
-    body_b: str
-    at_b: At = (0.0, 0.0)
+    body_a: str = key(unit="", doc="the body at end A: 'ground', a rigid body or an "
+                      "elastic link")
+    at_a: At = key((0.0, 0.0), unit="m", doc="the place on body_a: a point [x, y] in its "
+                   "frame (the ground frame for 'ground') or a point name; on an elastic link "
+                   "a node: 'root', 'tip', 'mid' or 'node K'")
+    body_b: str = key(unit="", doc="the body at end B, as body_a")
+    at_b: At = key((0.0, 0.0), unit="m", doc="the place on body_b, as at_a")
 
     def places(self) -> tuple[tuple[str, Any, str], tuple[str, Any, str]]:
         """((body, at, side name) of A, (body, at, side name) of B)."""
@@ -60,10 +64,16 @@ class SpringDamper(ForceElement):
     """
 
     kind: ClassVar[str] = "spring_damper"
-    stiffness: float = 0.0
-    damping: float = 0.0
-    rest_length: float = 0.0
-    curve: tuple[tuple[float, float], ...] | None = None
+    stiffness: float = key(0.0, unit="N/m", allowed="≥ 0", doc="linear stiffness k of the "
+                           "tension k (L − rest_length)")
+    damping: float = key(0.0, unit="N s/m", allowed="≥ 0", doc="linear damping c of the "
+                         "tension c L̇")
+    rest_length: float = key(0.0, unit="m", allowed="≥ 0", doc="the length L at which the "
+                             "spring is unloaded")
+    curve: tuple[tuple[float, float], ...] | None = key(
+        None, unit="m, N", allowed="≥ 2 pairs, elongations strictly increasing",
+        type_text="array of [number, number]", doc="a tabulated extra tension: pairs "
+        "[elongation L − rest_length, tension], linearly interpolated and extrapolated")
     fn: Callable[[Any, Any, Any], Any] | None = None
 
     @field_validator("curve")
@@ -93,8 +103,10 @@ class Actuator(ForceElement):
     """
 
     kind: ClassVar[str] = "actuator"
-    force: float = 0.0
-    law: Drive | None = None
+    force: float = key(0.0, unit="N", doc="a constant force along the line A–B, positive "
+                       "pushing A and B apart")
+    law: Drive | None = key(None, unit="", doc="a drive law whose value θ(t) is added to the "
+                            "force, read in N (e.g. a smooth_step ramps it)")
     fn: Callable[[Any, Any, Any], Any] | None = None
 
 
@@ -113,9 +125,13 @@ class Bushing(ForceElement):
 
     kind: ClassVar[str] = "bushing"
     n_measure: ClassVar[int] = 3
-    stiffness: Triple = (0.0, 0.0, 0.0)
-    damping: Triple = (0.0, 0.0, 0.0)
-    rest: Triple = (0.0, 0.0, 0.0)
+    stiffness: Triple = key((0.0, 0.0, 0.0), unit="N/m, N/m, N m/rad", allowed="each ≥ 0",
+                            doc="[k_x, k_y, k_θ]: stiffness in x, y (the frame of place A) "
+                            "and in rotation")
+    damping: Triple = key((0.0, 0.0, 0.0), unit="N s/m, N s/m, N m s/rad", allowed="each ≥ 0",
+                          doc="[c_x, c_y, c_θ]: damping in x, y and in rotation")
+    rest: Triple = key((0.0, 0.0, 0.0), unit="m, m, rad", doc="[x, y, θ] of B relative to A "
+                       "(in A's frame) at which the bushing is undeformed")
 
 
 #: force element kind (model-file section) → class

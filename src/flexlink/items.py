@@ -6,6 +6,7 @@ from typing import Annotated, Union
 from pydantic import BaseModel, ConfigDict, Field
 
 from .drives import ConstantSpeed, Harmonic, Prescribed, SmoothStep, SpinUp
+from .keys import key
 
 Point = tuple[float, float]
 At = Union[str, Point]
@@ -17,4 +18,5 @@ class Item(BaseModel):
     """A named spec item (frozen, unknown fields refused)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
-    name: str
+    name: str = key(unit="", doc="the item's name, unique in the model; other items refer to "
+                    "it by this name ('ground' is reserved for the fixed frame)")

@@ -9,6 +9,7 @@ import jax.numpy as jnp
 
 from .frames import Frame, planar
 from .items import At, Drive, Item
+from .keys import key
 
 class JointType(Item):
     """A joint type: the data of one joint, and the class-level description the numerics use.
@@ -31,12 +32,22 @@ class JointType(Item):
     row_units: ClassVar[tuple] = ()
     tree_allowed: ClassVar[bool] = True
 
-    parent: str
-    child: str
-    parent_at: At = (0.0, 0.0)
-    child_at: At = (0.0, 0.0)
-    parent_angle: float = 0.0
-    cut: bool = False
+    parent: str = key(unit="", doc="the body the joint hangs from: 'ground', a rigid body "
+                      "or an elastic link")
+    child: str = key(unit="", doc="the body the joint places (a rigid body or an elastic "
+                     "link)")
+    parent_at: At = key((0.0, 0.0), unit="m", doc="where on the parent: a point [x, y] in "
+                        "its frame (the ground frame for 'ground') or a point name; on an "
+                        "elastic link a node: 'root', 'tip', 'mid' or 'node K' (the joint "
+                        "follows the deformed node)")
+    child_at: At = key((0.0, 0.0), unit="m", doc="where on the child, as parent_at: the "
+                       "child's frame is placed so that this place sits at the joint")
+    parent_angle: float = key(0.0, unit="rad", doc="rotation of the joint's frame relative "
+                              "to the parent's frame at parent_at (the joint coordinate and "
+                              "axis_angle are measured from it)")
+    cut: bool = key(False, unit="", doc="make this a loop-closing (cut) joint: its "
+                    "constraint equations close a loop instead of placing the child (a joint "
+                    "whose child is already placed is cut automatically)")
 
     def params(self) -> tuple:
         """The packed constants (JOINT_PARAMS numbers) of this joint."""
@@ -83,15 +94,20 @@ class RevoluteJoint(JointType):
         placed by another joint is a cut joint automatically.
     """
 
-    type: Literal["revolute"] = "revolute"
+    type: Literal["revolute"] = key("revolute", unit="", default_text="required",
+                              doc="the joint type")
     n_coords: ClassVar[int] = 1
     n_rows: ClassVar[int] = 2
     coordinates: ClassVar[tuple] = (("angle", "rad"),)
     row_units: ClassVar[tuple] = ("m", "m")
 
-    drive: Drive | None = None
-    angle: float = 0.0
-    speed: float = 0.0
+    drive: Drive | None = key(None, unit="", doc="a drive law that prescribes the joint "
+                              "coordinate over time (without one the joint is free)")
+    angle: float = key(0.0, unit="rad", doc="initial angle of the child relative to the "
+                       "joint's frame on the parent (counter-clockwise positive) of a free "
+                       "joint; in a loop, the guess the assembly at t = 0 corrects")
+    speed: float = key(0.0, unit="rad/s", doc="initial angular speed of a free joint (made "
+                       "consistent with the loops at t = 0)")
 
     def initial(self):
         return (self.angle,), (self.speed,)
@@ -110,17 +126,22 @@ class PrismaticJoint(JointType):
     coordinate is the displacement [m] along it. The child keeps the parent frame's orientation
     plus `angle` [rad]."""
 
-    type: Literal["prismatic"] = "prismatic"
+    type: Literal["prismatic"] = key("prismatic", unit="", default_text="required",
+                              doc="the joint type")
     n_coords: ClassVar[int] = 1
     n_rows: ClassVar[int] = 2
     coordinates: ClassVar[tuple] = (("position", "m"),)
     row_units: ClassVar[tuple] = ("m", "rad")
 
-    drive: Drive | None = None
-    axis_angle: float = 0.0
-    position: float = 0.0
-    speed: float = 0.0
-    angle: float = 0.0
+    drive: Drive | None = key(None, unit="", doc="a drive law that prescribes the joint "
+                              "coordinate over time (without one the joint is free)")
+    axis_angle: float = key(0.0, unit="rad", doc="direction of the sliding axis in the "
+                            "joint's frame on the parent (0: its x axis)")
+    position: float = key(0.0, unit="m", doc="initial displacement of the child along the "
+                          "axis, of a free joint")
+    speed: float = key(0.0, unit="m/s", doc="initial sliding speed of a free joint")
+    angle: float = key(0.0, unit="rad", doc="fixed rotation of the child relative to the "
+                       "joint's frame on the parent")
 
     def params(self):
         return (self.axis_angle, self.angle)
@@ -143,10 +164,12 @@ class ClampJoint(JointType):
     """A rigid connection: the child frame is fixed to the parent attachment frame, rotated by
     `angle` [rad]."""
 
-    type: Literal["clamp"] = "clamp"
+    type: Literal["clamp"] = key("clamp", unit="", default_text="required",
+                              doc="the joint type")
     n_rows: ClassVar[int] = 3
     row_units: ClassVar[tuple] = ("m", "m", "rad")
-    angle: float = 0.0
+    angle: float = key(0.0, unit="rad", doc="fixed rotation of the child relative to the "
+                       "joint's frame on the parent")
 
     def params(self):
         return (0.0, self.angle)
@@ -167,16 +190,19 @@ class PinSlotJoint(JointType):
     `angle` and speeds); one constraint equation (the point stays on the line) as a cut
     joint."""
 
-    type: Literal["pin_slot"] = "pin_slot"
+    type: Literal["pin_slot"] = key("pin_slot", unit="", default_text="required",
+                              doc="the joint type")
     n_coords: ClassVar[int] = 2
     n_rows: ClassVar[int] = 1
     coordinates: ClassVar[tuple] = (("position", "m"), ("angle", "rad"))
 
-    axis_angle: float = 0.0
-    position: float = 0.0
-    angle: float = 0.0
-    speed: float = 0.0
-    angular_speed: float = 0.0
+    axis_angle: float = key(0.0, unit="rad", doc="direction of the slot in the joint's "
+                            "frame on the parent (0: its x axis)")
+    position: float = key(0.0, unit="m", doc="initial position of the pin along the slot")
+    angle: float = key(0.0, unit="rad", doc="initial rotation of the child relative to the "
+                       "joint's frame on the parent")
+    speed: float = key(0.0, unit="m/s", doc="initial sliding speed along the slot")
+    angular_speed: float = key(0.0, unit="rad/s", doc="initial angular speed of the child")
 
     def params(self):
         return (self.axis_angle, 0.0)
@@ -199,10 +225,12 @@ class SliderJoint(JointType):
     point along `axis_angle` [rad] (parent frame); rotation is free. Always a cut joint (the
     constraint of a `PinSlotJoint`, which can also place its child)."""
 
-    type: Literal["slider"] = "slider"
+    type: Literal["slider"] = key("slider", unit="", default_text="required",
+                              doc="the joint type")
     n_rows: ClassVar[int] = 1
     tree_allowed: ClassVar[bool] = False
-    axis_angle: float = 0.0
+    axis_angle: float = key(0.0, unit="rad", doc="direction of the line the child's place "
+                            "stays on, in the joint's frame on the parent (0: its x axis)")
 
     def params(self):
         return (self.axis_angle, 0.0)

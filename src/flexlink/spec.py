@@ -14,10 +14,11 @@ from __future__ import annotations
 
 from typing import Any, Callable, Literal, Union
 
-from pydantic import Field, model_validator
+from pydantic import model_validator
 
 from .forces import Actuator, Bushing, ForceElement, SpringDamper
 from .items import At, Drive, Item, Point
+from .keys import key
 from .joints import (JOINT_PARAMS, JOINT_TYPES, ClampJoint, Joint, JointType, PinSlotJoint,
                      PrismaticJoint, RevoluteJoint, SliderJoint, register_joint)
 
@@ -38,10 +39,17 @@ class RigidBody(Item):
         points: named points in the body frame [m], usable as joint and load places.
     """
 
-    mass: float
-    inertia: float = 0.0
-    com: Point = (0.0, 0.0)
-    points: dict[str, Point] = Field(default_factory=dict)
+    mass: float = key(unit="kg", allowed="≥ 0 (0 only with inertia 0 and no free coordinate "
+                      "of its own)", doc="the body's mass")
+    inertia: float = key(0.0, unit="kg m²", allowed="≥ 0",
+                         doc="moment of inertia about the centre of mass (about the plane's "
+                         "normal)")
+    com: Point = key((0.0, 0.0), unit="m", doc="centre of mass [x, y] in the body frame (the "
+                     "frame whose origin is where the body's joint attaches, child_at)")
+    points: dict[str, Point] = key(unit="m", default_factory=dict,
+                                   type_text="inline table {NAME = [x, y], ...}",
+                                   doc="named points [x, y] in the body frame, usable as "
+                                   "places of joints, loads and force elements")
 
 
 class ElasticLink(Item):
@@ -67,23 +75,53 @@ class ElasticLink(Item):
         stress exceeds it (`flexlink.results.monitors`; needs A, I and the fibre distance).
     """
 
-    length: float
-    elements: int = 8
-    E: float | None = None
-    density: float | None = None
-    A: float | None = None
-    I: float | None = None
-    EA: float | None = None
-    EI: float | None = None
-    mass_per_length: float | None = None
-    fibre_distance: float | None = None
-    diameter: float | None = None
-    reference: Literal["tangent", "chord"] = "tangent"
-    rayleigh_alpha: float = 0.0
-    rayleigh_beta: float = 0.0
-    beam: str = "moderate_rotation"
-    GA: float | None = None
-    yield_strength: float | None = None
+    length: float = key(unit="m", allowed="> 0", doc="undeformed length, from the root "
+                        "node (x = 0 of the link frame) to the tip node (x = length)")
+    elements: int = key(8, unit="-", allowed="≥ 1 (even for the place 'mid')",
+                        doc="number of finite elements the link is meshed with")
+    E: float | None = key(None, unit="Pa", allowed="> 0", doc="Young's modulus; with A (or "
+                          "diameter) it gives EA, with I (or diameter) EI, with EA alone the "
+                          "area A = EA/E used for fibre stresses")
+    density: float | None = key(None, unit="kg/m³", allowed="> 0", doc="mass density; with "
+                                "A (or diameter) it gives mass_per_length")
+    A: float | None = key(None, unit="m²", allowed="> 0", doc="section area (EA = E A, "
+                          "mass_per_length = density A; fibre stresses N/A)")
+    I: float | None = key(None, unit="m⁴", allowed="> 0", doc="second moment of area of "
+                          "the section about its bending axis (EI = E I; fibre stresses M c/I)")
+    EA: float | None = key(None, unit="N", allowed="> 0", doc="axial stiffness, given "
+                           "directly instead of E and A")
+    EI: float | None = key(None, unit="N m²", allowed="> 0", doc="bending stiffness, given "
+                           "directly instead of E and I")
+    mass_per_length: float | None = key(None, unit="kg/m", allowed="> 0", doc="mass per "
+                                        "unit length ρA, given directly instead of density "
+                                        "and A")
+    fibre_distance: float | None = key(None, unit="m", allowed="> 0", doc="distance c of "
+                                       "the extreme fibre from the neutral axis, for fibre "
+                                       "stresses (half the section height)")
+    diameter: float | None = key(None, unit="m", allowed="> 0", doc="diameter d of a solid "
+                                 "circular section, instead of A, I and fibre_distance: "
+                                 "A = πd²/4, I = πd⁴/64, c = d/2")
+    reference: Literal["tangent", "chord"] = key(
+        "tangent", unit="", doc="the link frame the elastic displacements are measured in: "
+        "'tangent' (u = v = θ = 0 at the root: the frame is tangent to the deformed link at "
+        "the root) or 'chord' (u = v = 0 at the root and v = 0 at the tip: the frame's x axis "
+        "is the chord from root to tip)")
+    rayleigh_alpha: float = key(0.0, unit="1/s", allowed="≥ 0", doc="mass-proportional "
+                                "Rayleigh damping α of the elastic motion (C = α M + β K)")
+    rayleigh_beta: float = key(0.0, unit="s", allowed="≥ 0", doc="stiffness-proportional "
+                               "Rayleigh damping β of the elastic motion (C = α M + β K)")
+    beam: str = key("moderate_rotation", unit="", doc="the element family the link is meshed "
+                    "with (docs/architecture.md): 'moderate_rotation' (Euler–Bernoulli, "
+                    "elastic rotations up to ~0.3 rad), 'large_rotation' (co-rotational, "
+                    "rotations of any size), 'reissner' (geometrically exact, shear "
+                    "deformable)")
+    GA: float | None = key(None, unit="N", allowed="> 0", doc="shear stiffness k G A of the "
+                           "shear-deformable families (default 5/6 · EA/2.6, i.e. ν = 0.3); "
+                           "unused by 'moderate_rotation'")
+    yield_strength: float | None = key(None, unit="Pa", allowed="> 0", doc="the material's "
+                                       "yield strength: the stress monitor warns when a fibre "
+                                       "stress exceeds it (needs A, I and fibre_distance, or "
+                                       "diameter)")
 
     def area(self):
         """Section area A [m²]: A, or πd²/4 from the diameter (None if neither is given)."""
@@ -130,26 +168,40 @@ class JointLoad(Item):
     ``−stiffness (q − rest) − damping q̇``, and a PD controller tracking a drive law:
     ``kp (θ_ref − q) + kd (θ̇_ref − q̇)``."""
 
-    joint: str
-    torque: float = 0.0
+    joint: str = key(unit="", doc="the free (not driven) joint the load acts on")
+    torque: float = key(0.0, unit="N m or N", doc="constant generalized force, positive in "
+                        "the sense of the joint coordinate: a torque on a revolute joint, a "
+                        "force on a prismatic one")
     fn: Callable[[Any, Any, Any], Any] | None = None
-    stiffness: float = 0.0
-    damping: float = 0.0
-    rest: float = 0.0
-    kp: float = 0.0
-    kd: float = 0.0
-    target: Drive | None = None
+    stiffness: float = key(0.0, unit="N m/rad or N/m", allowed="≥ 0", doc="spring on the "
+                           "joint coordinate: −stiffness (q − rest)")
+    damping: float = key(0.0, unit="N m s/rad or N s/m", allowed="≥ 0", doc="damper on the "
+                         "joint speed: −damping q̇")
+    rest: float = key(0.0, unit="rad or m", doc="the joint coordinate at which the spring is "
+                      "unloaded")
+    kp: float = key(0.0, unit="N m/rad or N/m", allowed="≥ 0", doc="PD controller, "
+                    "proportional gain: kp (θ_ref − q), θ_ref from target")
+    kd: float = key(0.0, unit="N m s/rad or N s/m", allowed="≥ 0", doc="PD controller, "
+                    "derivative gain: kd (θ̇_ref − q̇)")
+    target: Drive | None = key(None, unit="", doc="the drive law θ_ref(t) the PD controller "
+                               "tracks (needed when kp or kd is not 0)")
 
 
 class PointLoad(Item):
     """A force [N] at a place of a body (see module doc for `at`), constant or ``fn(t)`` → (2,),
     in the ground frame (`frame='ground'`) or following the body/node (`frame='body'`)."""
 
-    body: str
-    at: At = (0.0, 0.0)
-    force: Point = (0.0, 0.0)
+    body: str = key(unit="", doc="the rigid body or elastic link the force acts on")
+    at: At = key((0.0, 0.0), unit="m", doc="where it acts: a point [x, y] of a rigid body "
+                 "(body frame) or a point name; on an elastic link a node: 'root', 'tip', "
+                 "'mid' or 'node K'")
+    force: Point = key((0.0, 0.0), unit="N", default_text="required",
+                       doc="the force [fx, fy], in the frame given by `frame`")
     fn: Callable[[Any], Any] | None = None
-    frame: Literal["ground", "body"] = "ground"
+    frame: Literal["ground", "body"] = key("ground", unit="", doc="'ground': the force "
+                                           "keeps its direction in the ground frame; 'body': "
+                                           "it turns with the body (or the link node's "
+                                           "frame), a follower force")
 
     @model_validator(mode="after")
     def _force_given(self):

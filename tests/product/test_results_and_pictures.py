@@ -18,7 +18,7 @@ from flexlink.viz.plots import plot_series, snapshot
 
 @pytest.fixture(scope="module")
 def run():
-    mech = spin_up_beam(elements=4).replace("beam", E=7e10, A=4e-4, I=2e-7, fibre_distance=0.01)
+    mech = spin_up_beam(elements=4).replace("beam", A=4e-4, I=2e-7, fibre_distance=0.01)
     model = mech.compile()
     sol = fl.simulate(model, 0.5, 1e-3, save_every=5)
     return mech, sol, to_dataset(sol, mech, model_sha256="abc")

@@ -31,7 +31,8 @@ Layout::
     numerical_dissipation = 0.05         # numerical damping at rho_inf < 1 / scale, or false
 
 The tables are the spec items of `flexlink.spec` themselves (`flexlink.io.schema`): the keys of
-a table are the fields of its item class. Drive laws: ``constant_speed`` (speed, initial),
+a table are the fields of its item class; docs/model-file.md (written by
+`flexlink.io.reference`) describes every key with its unit, default and allowed values. Drive laws: ``constant_speed`` (speed, initial),
 ``spin_up`` (final_speed, spin_up_time, initial), ``smooth_step`` (start_value, end_value,
 start_time, end_time), ``harmonic`` (amplitude, frequency, mean, phase).
 

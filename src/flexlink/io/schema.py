@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 from ..drives import DRIVE_LAWS
 from ..forces import Actuator, Bushing, SpringDamper
 from ..integrators.generalized_alpha import GeneralizedAlpha
+from ..keys import key
 from ..spec import JOINT_TYPES, ElasticLink, JointLoad, PointLoad, RigidBody
 
 SCHEMA_VERSION = 1
@@ -33,8 +34,14 @@ class _S(BaseModel):
 
 
 class _AnalysisS(_S):
-    name: str | None = None
-    formulation: Literal["coupled", "simplified", "linear", "rigid"] = "coupled"
+    name: str | None = key(None, unit="", default_text="the type", doc="the analysis' name: "
+                           "names its results file (the second and later analyses write "
+                           "<output>_<name>.nc); default its type, numbered when repeated")
+    formulation: Literal["coupled", "simplified", "linear", "rigid"] = key(
+        "coupled", unit="", doc="the equations: 'coupled' (full coupling of rigid and elastic "
+        "motion), 'simplified' (inertia forces linearized in the elastic coordinates, eq 19), "
+        "'linear' (linear strain: no geometric stiffening) or 'rigid' (elastic coordinates "
+        "removed)")
 
 
 def _ga_default(name):
@@ -44,32 +51,50 @@ def _ga_default(name):
 
 class TransientS(_AnalysisS):
     """Transient run: t_end [s], dt [s], save_every (≥ 1) and the integrator's settings
-    (`flexlink.GeneralizedAlpha`, the same names and defaults): rho_inf (0..1, numerical
-    damping); Newton's tolerances atol [m or rad], rtol [-], atol_velocity [m/s or rad/s],
-    atol_acceleration [m/s² or rad/s²], rtol_acceleration [-], rtol_force [-], atol_force [N or N m]; max_iter
-    (iterations per attempt), modified (reuse the iteration matrix), contraction (refresh it
-    when an iteration contracts by less), max_halvings (sub-step retries), solver ("auto",
-    "dense", "banded"); allow_redundant: run a loop whose joint-coordinate constraint block is
-    rank deficient (closed by elastic coordinates only)."""
+    (`flexlink.GeneralizedAlpha`, the same names and defaults; each key's description is its
+    reference entry, docs/model-file.md)."""
 
-    type: Literal["transient"]
-    t_end: Pos
-    dt: Pos
-    rho_inf: Annotated[float, Field(ge=0, le=1)] = _ga_default("rho_inf")
-    save_every: Annotated[int, Field(ge=1)] = 1
-    atol: Pos = _ga_default("atol")
-    rtol: NonNeg = _ga_default("rtol")
-    atol_velocity: Pos = _ga_default("atol_velocity")
-    atol_acceleration: Pos = _ga_default("atol_acceleration")
-    rtol_acceleration: NonNeg = _ga_default("rtol_acceleration")
-    rtol_force: NonNeg = _ga_default("rtol_force")
-    atol_force: Pos = _ga_default("atol_force")
-    max_iter: Annotated[int, Field(ge=1, le=1000)] = _ga_default("max_iter")
-    modified: bool = _ga_default("modified")
-    contraction: Annotated[float, Field(gt=0, le=1)] = _ga_default("contraction")
-    max_halvings: Annotated[int, Field(ge=0, le=20)] = _ga_default("max_halvings")
-    solver: Literal["auto", "dense", "banded"] = _ga_default("solver")
-    allow_redundant: bool = False
+    type: Literal["transient"] = key(unit="", doc="the analysis type")
+    t_end: Pos = key(unit="s", doc="the end time of the run (it starts at t = 0)")
+    dt: Pos = key(unit="s", doc="the time step (≤ t_end); a step that does not converge is "
+                  "retried in sub-steps, see max_halvings")
+    rho_inf: Annotated[float, Field(ge=0, le=1)] = key(
+        _ga_default("rho_inf"), unit="-", doc="spectral radius at infinite frequency of the "
+        "generalized-α method: 1 = no numerical damping, smaller values damp the highest "
+        "frequencies more")
+    save_every: Annotated[int, Field(ge=1)] = key(1, unit="-", doc="keep every N-th step in "
+                                                   "the results (1: every step)")
+    atol: Pos = key(_ga_default("atol"), unit="m or rad", doc="Newton's absolute tolerance "
+                    "on the positions and on the loop constraints")
+    rtol: NonNeg = key(_ga_default("rtol"), unit="-", doc="Newton's relative tolerance on "
+                       "the positions and velocities")
+    atol_velocity: Pos = key(_ga_default("atol_velocity"), unit="m/s or rad/s",
+                             doc="Newton's absolute tolerance on the velocities")
+    atol_acceleration: Pos = key(_ga_default("atol_acceleration"), unit="m/s² or rad/s²",
+                                 doc="Newton's absolute tolerance on the accelerations")
+    rtol_acceleration: NonNeg = key(_ga_default("rtol_acceleration"), unit="-",
+                                    doc="Newton's relative tolerance on the accelerations")
+    rtol_force: NonNeg = key(_ga_default("rtol_force"), unit="-", doc="Newton's relative "
+                             "tolerance on the constraint forces (multipliers)")
+    atol_force: Pos = key(_ga_default("atol_force"), unit="N or N m", doc="Newton's absolute "
+                          "tolerance on the constraint forces (multipliers)")
+    max_iter: Annotated[int, Field(ge=1, le=1000)] = key(
+        _ga_default("max_iter"), unit="-", doc="Newton iterations per attempt of a step")
+    modified: bool = key(_ga_default("modified"), unit="", doc="modified Newton: reuse the "
+                         "iteration matrix while iterations contract fast enough")
+    contraction: Annotated[float, Field(gt=0, le=1)] = key(
+        _ga_default("contraction"), unit="-", doc="modified Newton refreshes the matrix when "
+        "an iteration contracts the error by less than this factor")
+    max_halvings: Annotated[int, Field(ge=0, le=20)] = key(
+        _ga_default("max_halvings"), unit="-", doc="sub-step retries of a step that does not "
+        "converge (h/2, h/4, ...) before the run stops with an error")
+    solver: Literal["auto", "dense", "banded"] = key(
+        _ga_default("solver"), unit="", doc="linear solver of the Newton systems: 'banded' "
+        "(block-tridiagonal + Schur border, for long links), 'dense', or 'auto' (banded when "
+        "a link has more than 16 elements)")
+    allow_redundant: bool = key(False, unit="", doc="run a loop whose joint-coordinate "
+                                "constraint block is rank deficient (closed by elastic "
+                                "coordinates only)")
 
     def integrator(self) -> GeneralizedAlpha:
         """The `GeneralizedAlpha` of these settings."""
@@ -85,18 +110,24 @@ class TransientS(_AnalysisS):
 class StaticS(_AnalysisS):
     """Static (or steady relative) equilibrium at time t [s]."""
 
-    type: Literal["static"]
-    t: NonNeg = 0.0
-    linear: bool = False
+    type: Literal["static"] = key(unit="", doc="the analysis type")
+    t: NonNeg = key(0.0, unit="s", doc="the time at which drives and loads are taken (a "
+                    "drive at constant speed gives the steady spinning state)")
+    linear: bool = key(False, unit="", doc="a linear static analysis: one Newton step with "
+                       "the tangent at the undeformed state (K u = f)")
 
 
 class ModesS(_AnalysisS):
     """Linearized modes about the equilibrium at time t [s]."""
 
-    type: Literal["modes"]
-    n_modes: Annotated[int, Field(ge=1)] | None = None
-    t: NonNeg = 0.0
-    gyroscopic: bool = True
+    type: Literal["modes"] = key(unit="", doc="the analysis type")
+    n_modes: Annotated[int, Field(ge=1)] | None = key(None, unit="-", default_text="all",
+                                                      doc="keep the lowest N modes")
+    t: NonNeg = key(0.0, unit="s", doc="the time of the drive state to linearize about (the "
+                    "static equilibrium at t)")
+    gyroscopic: bool = key(True, unit="", doc="include the velocity-proportional terms "
+                           "(Coriolis, damping); without them the frequencies are those of "
+                           "K x = ω² M x")
 
 
 #: the keys of a transient [[analysis]] that set the integrator (`TransientS.integrator`)
@@ -107,22 +138,32 @@ AnalysisS = Annotated[Union[TransientS, StaticS, ModesS], Field(discriminator="t
 ANALYSIS_TYPES = ("transient", "static", "modes")
 
 
+def _section(name: str, what: str):
+    """The `key` of a top-level array of tables."""
+    return key(unit="", default_factory=list, type_text="array of tables",
+               doc=f"the {what}: one [[{name}]] table each (see [[{name}]])")
+
+
 class FileS(_S):
     """The top level of a model file."""
 
-    schema_version: Literal[1]
-    name: str = "mechanism"
-    gravity: Vec2 = [0.0, 0.0]
-    rigid_body: list[dict] = []
-    elastic_link: list[dict] = []
-    joint: list[dict] = []
-    joint_load: list[dict] = []
-    point_load: list[dict] = []
-    spring_damper: list[dict] = []
-    actuator: list[dict] = []
-    bushing: list[dict] = []
-    analysis: Union[dict, list[dict]] = []
-    monitors: dict = {}
+    schema_version: Literal[1] = key(unit="-", doc="the version of the file format this "
+                                     "flexlink reads")
+    name: str = key("mechanism", unit="", doc="the model's name (in the results' title)")
+    gravity: Vec2 = key([0.0, 0.0], unit="m/s²", doc="gravitational acceleration [gx, gy] in "
+                        "the ground frame, e.g. [0.0, -9.81]")
+    rigid_body: list[dict] = _section("rigid_body", "rigid bodies")
+    elastic_link: list[dict] = _section("elastic_link", "elastic links")
+    joint: list[dict] = _section("joint", "joints")
+    joint_load: list[dict] = _section("joint_load", "loads on joint coordinates")
+    point_load: list[dict] = _section("point_load", "forces at places of bodies")
+    spring_damper: list[dict] = _section("spring_damper", "point-to-point spring-dampers")
+    actuator: list[dict] = _section("actuator", "linear actuators")
+    bushing: list[dict] = _section("bushing", "planar bushings")
+    analysis: Union[dict, list[dict]] = _section("analysis", "analyses to run")
+    monitors: dict = key(unit="", default_factory=dict, type_text="table",
+                         doc="thresholds of the validity monitors of the transient runs (see "
+                         "[monitors]; default: every check on)")
 
 
 #: file section → spec class ("joint": any registered joint type, by its `type` tag)

@@ -18,6 +18,7 @@ from ..errors import ModelError, Problem
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
 from ..forces import ForceElement
 from .force_plan import force_element_values, plan_force_elements
+from .link_checks import link_values
 from .model import BodyTop, FamilyTop, JointTop, LinkTop, LoadTop, Topology
 from .names import NameIndex, parse_node
 
@@ -51,14 +52,6 @@ class Plan:
     force_elements: tuple[tuple[str, Place, Place], ...] = ()
 
 
-def _positive(problems, item, field, value, unit):
-    if value is None:
-        problems.append(Problem(item, f"{field} is missing", f"give {field} [{unit}] > 0"))
-    elif not (isinstance(value, (int, float)) and math.isfinite(value)) or value <= 0:
-        problems.append(Problem(item, f"{field} must be a finite number > 0, got {value!r}",
-                                f"set {field} to a positive value in {unit}"))
-
-
 def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
     """Range checks of every item's values (appended to `problems`)."""
     seen = set()
@@ -81,36 +74,7 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
             problems.append(Problem(b.name, f"inertia must be ≥ 0, got {b.inertia}",
                                     "give the centroidal moment of inertia in kg m²"))
     for link in mech.of_type(ElasticLink):
-        _positive(problems, link.name, "length", link.length, "m")
-        if not isinstance(link.elements, int) or link.elements < 1:
-            problems.append(Problem(link.name, f"elements must be an integer ≥ 1, got "
-                                    f"{link.elements!r}", "mesh the link with 1 or more elements"))
-        if link.beam not in FAMILIES:
-            problems.append(Problem(link.name, f"beam {link.beam!r} is not an element family",
-                                    f"choose one of: {', '.join(FAMILIES)}"))
-        sec = link.section()
-        if link.diameter is not None:
-            _positive(problems, link.name, "diameter", link.diameter, "m")
-            for k in ("A", "I"):
-                if getattr(link, k) is not None:
-                    problems.append(Problem(link.name, f"both diameter and {k} are given",
-                                            f"give either the diameter or {k}"))
-        for key, unit, how in (("EA", "N", "EA, or E and A"), ("EI", "N m²", "EI, or E and I"),
-                               ("rhoA", "kg/m", "mass_per_length, or density and A")):
-            if sec[key] is None:
-                problems.append(Problem(link.name, f"{key} cannot be determined",
-                                        f"give {how}"))
-            else:
-                _positive(problems, link.name, key, sec[key], unit)
-        for field in ("rayleigh_alpha", "rayleigh_beta"):
-            v = getattr(link, field)
-            if not math.isfinite(v) or v < 0:
-                problems.append(Problem(link.name, f"{field} must be ≥ 0, got {v}",
-                                        "use a non-negative damping coefficient"))
-        if link.GA is not None:
-            _positive(problems, link.name, "GA", link.GA, "N")
-        if link.yield_strength is not None:
-            _positive(problems, link.name, "yield_strength", link.yield_strength, "Pa")
+        link_values(link, problems)
     for it in mech.items:
         for law in (getattr(it, "drive", None), getattr(it, "law", None),
                     getattr(it, "target", None)):

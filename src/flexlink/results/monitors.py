@@ -42,6 +42,7 @@ from pydantic import BaseModel, ConfigDict, model_validator
 
 from ..elements.family import FAMILIES
 from ..errors import FlexlinkValidityWarning
+from ..keys import key as _key
 from ..kane.kinematics import nodal_vectors
 from .energy_balance import EnergyBalance, energy_balance
 from .stresses import link_stresses
@@ -72,11 +73,28 @@ class Monitors(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    elastic_rotation: float | Literal["family"] | None = "family"
-    strain: float | Literal["family"] | None = "family"
-    stress: float | Literal["yield"] | None = "yield"
-    energy: float | None = 0.01
-    numerical_dissipation: float | None = 0.05
+    elastic_rotation: float | Literal["family"] | None = _key(
+        "family", unit="rad", allowed="> 0, \"family\" or false", type_text="number, string "
+        "or false", doc="the largest rotation of a deformed node frame relative to its link "
+        "frame: a limit for every link, \"family\" (each element family's range: 0.3 rad for "
+        "moderate_rotation, none for the others) or false (off)")
+    strain: float | Literal["family"] | None = _key(
+        "family", unit="-", allowed="> 0, \"family\" or false", type_text="number, string or "
+        "false", doc="the largest |axial strain|: a limit (0.01 = 1 %), \"family\" (the range "
+        "of the family's strain measure: 1 % for moderate_rotation, 20 % for the others) or "
+        "false (off)")
+    stress: float | Literal["yield"] | None = _key(
+        "yield", unit="Pa", allowed="> 0, \"yield\" or false", type_text="number, string or "
+        "false", doc="the largest fibre stress: a limit for every link, \"yield\" (each link's "
+        "yield_strength; links without one are not checked) or false (off)")
+    energy: float | None = _key(0.01, unit="-", allowed="> 0 or false", type_text="number or "
+                               "false", doc="the largest energy not explained by the work of "
+                               "drives and loads and the damping, as a fraction of the energy "
+                               "scale max(T + U), or false (off)")
+    numerical_dissipation: float | None = _key(
+        0.05, unit="-", allowed="> 0 or false", type_text="number or false", doc="at rho_inf "
+        "< 1: the largest energy the integrator's numerical damping may remove, as a fraction "
+        "of the energy scale, or false (off)")
 
     @model_validator(mode="before")
     @classmethod

@@ -1,0 +1,269 @@
+"""The examples and introductions of the model-file reference (docs/model-file.md).
+
+One example per table. Put together in order (`assembled_example`) they are one valid model
+file — a slider-crank with an elastic rod, a clamped counterweight and a pin-in-slot follower
+closed by a slider joint — so the tests can load every example with the real loader; each
+drive law's example is an inline table the tests put in place of the crank's drive.
+"""
+from __future__ import annotations
+
+TOP = '''\
+schema_version = 1
+name = "reference_example"
+gravity = [0.0, -9.81]
+'''
+
+#: section → (introduction, example)
+SECTIONS: dict[str, tuple[str, str]] = {
+    "rigid_body": (
+        "A rigid body. Its frame has its origin where its joint attaches it (the joint's "
+        "`child_at`); `com` and `points` are given in this frame.",
+        '''\
+[[rigid_body]]
+name = "crank"
+mass = 0.2
+inertia = 2.0e-4
+com = [0.05, 0.0]
+points = {pin = [0.1, 0.0]}
+'''),
+    "elastic_link": (
+        "A straight elastic link along the x axis of its link frame, root at x = 0, tip at "
+        "x = `length`, meshed with `elements` finite elements of the family `beam`. The section "
+        "is given in one of three ways: `E`, `density`, `A` and `I`; `E`, `density` and a solid "
+        "circular section's `diameter`; or directly `EA`, `EI` and `mass_per_length`. Each "
+        "quantity is given once: EA either as `EA` or by `E` with `A` (or `diameter`), EI "
+        "either as `EI` or by `E` with `I` (or `diameter`), ρA either as `mass_per_length` or "
+        "by `density` with `A` (or `diameter`), and `diameter` excludes `A`, `I` and "
+        "`fibre_distance`; a link that gives both ways of one quantity is an error naming the "
+        "two keys. `E` may come with `EA`/`EI` (no `A`, `I`): it then only gives A = EA/E and "
+        "I = EI/E for the fibre stresses.",
+        '''\
+[[elastic_link]]
+name = "rod"
+length = 0.32
+elements = 4
+E = 2.0e11
+density = 7850.0
+diameter = 0.006
+reference = "chord"
+yield_strength = 2.5e8
+'''),
+    "joint": (
+        "A joint between a parent and a child body, told apart by `type`. Tree joints place "
+        "their child; a joint whose child is already placed (or with `cut = true`) is a "
+        "loop-closing joint: its constraint equations close the loop, and the loops are "
+        "assembled at t = 0 (the free joint coordinates are corrected, speeds made consistent). "
+        "The keys below belong to every joint type; each type adds its own.",
+        '''\
+[[joint]]
+name = "crank_joint"
+type = "revolute"
+parent = "ground"
+child = "crank"
+drive = {law = "constant_speed", speed = 20.0}
+'''),
+    "joint_load": (
+        "A generalized force on a free joint (a torque on a revolute joint, a force on a "
+        "prismatic one): the sum of a constant `torque`, a spring-damper on the joint "
+        "coordinate and a PD controller tracking `target`. (`fn`, a Python function of "
+        "(t, q, q̇), exists in the Python API only.)",
+        '''\
+[[joint_load]]
+name = "pin_friction"
+joint = "crank_pin"
+damping = 1.0e-3
+'''),
+    "point_load": (
+        "A force at a place of a body, fixed in the ground frame or following the body. "
+        "(`fn`, a Python function of t, exists in the Python API only.)",
+        '''\
+[[point_load]]
+name = "slider_force"
+body = "slider"
+force = [-5.0, 0.0]
+'''),
+    "spring_damper": (
+        "A massless spring-damper between place A (`body_a`, `at_a`) and place B (`body_b`, "
+        "`at_b`): tension T = stiffness (L − rest_length) + damping L̇ + curve(L − "
+        "rest_length), positive pulling A and B together. (`fn(t, L, L̇)` is Python only.)",
+        '''\
+[[spring_damper]]
+name = "follower_spring"
+body_a = "ground"
+at_a = [0.3, 0.3]
+body_b = "follower"
+at_b = "tip"
+stiffness = 200.0
+damping = 0.5
+rest_length = 0.2
+'''),
+    "actuator": (
+        "A linear actuator between place A and place B: force F = force + law(t) along the "
+        "line A–B, positive pushing A and B apart. (`fn(t, L, L̇)` is Python only.)",
+        '''\
+[[actuator]]
+name = "slider_push"
+body_a = "ground"
+at_a = [0.8, 0.0]
+body_b = "slider"
+force = 1.0
+law = {law = "smooth_step", end_value = 10.0, end_time = 0.05}
+'''),
+    "bushing": (
+        "A planar bushing between place A and place B: the force and moment K (s − rest) + C ṡ "
+        "it applies to A, with s the position (x, y) of B relative to A in A's frame and the "
+        "rotation θ of B relative to A.",
+        '''\
+[[bushing]]
+name = "follower_mount"
+body_a = "ground"
+at_a = [0.0, 0.3]
+body_b = "follower"
+stiffness = [0.0, 0.0, 0.5]
+damping = [0.0, 0.0, 1.0e-3]
+'''),
+    "monitors": (
+        "Optional: the thresholds of the validity monitors, checked after every transient run "
+        "(docs/architecture.md, Validity monitors); false switches a check off.",
+        '''\
+[monitors]
+stress = "yield"
+energy = 0.02
+'''),
+}
+
+#: joint type → example (each adds to the mechanism of the examples before it)
+JOINTS: dict[str, str] = {
+    "revolute": '''\
+[[joint]]
+name = "crank_pin"
+type = "revolute"
+parent = "crank"
+parent_at = "pin"
+child = "rod"
+speed = -26.25
+
+[[rigid_body]]
+name = "slider"
+mass = 0.05
+
+[[joint]]
+name = "slider_pin"
+type = "revolute"
+parent = "rod"
+parent_at = "tip"
+child = "slider"
+cut = true
+''',
+    "prismatic": '''\
+[[joint]]
+name = "guide"
+type = "prismatic"
+parent = "ground"
+child = "slider"
+position = 0.42
+''',
+    "clamp": '''\
+[[rigid_body]]
+name = "counterweight"
+mass = 0.05
+
+[[joint]]
+name = "weight_clamp"
+type = "clamp"
+parent = "crank"
+parent_at = [-0.03, 0.0]
+child = "counterweight"
+''',
+    "pin_slot": '''\
+[[rigid_body]]
+name = "follower"
+mass = 0.05
+inertia = 1.0e-5
+com = [0.05, 0.0]
+points = {tip = [0.1, 0.0]}
+
+[[joint]]
+name = "slot"
+type = "pin_slot"
+parent = "ground"
+parent_at = [0.0, 0.3]
+child = "follower"
+''',
+    "slider": '''\
+[[joint]]
+name = "follower_guide"
+type = "slider"
+parent = "ground"
+parent_at = [0.1, 0.3]
+axis_angle = 1.5707963267948966
+child = "follower"
+child_at = "tip"
+''',
+}
+
+DRIVE_INTRO = (
+    "The value of `drive` (of a revolute or prismatic joint), `target` (of a joint_load) and "
+    "`law` (of an actuator): an inline table whose `law` names the law. θ(t) is an angle [rad] "
+    "on a revolute joint, a displacement [m] on a prismatic one, a force [N] as an actuator's "
+    "`law`. Speed and acceleration are the exact derivatives of θ(t). (`prescribed`, any "
+    "Python function θ(t), exists in the Python API only.)")
+
+#: drive law → example (an inline table; the crank's drive in the assembled example is the first)
+DRIVES: dict[str, str] = {
+    "constant_speed": '{law = "constant_speed", speed = 20.0}',
+    "spin_up": '{law = "spin_up", final_speed = 20.0, spin_up_time = 0.5}',
+    "smooth_step": '{law = "smooth_step", end_value = 1.57, end_time = 0.2}',
+    "harmonic": '{law = "harmonic", amplitude = 0.5, frequency = 6.28}',
+}
+
+ANALYSIS_INTRO = (
+    "The analyses `flexlink run` performs, in order, told apart by `type`: one [[analysis]] "
+    "table each. The first writes the results file (`-o`, default <model>.nc), the next ones "
+    "<output>_<name>.nc.")
+
+#: analysis type → example
+ANALYSES: dict[str, str] = {
+    "transient": '''\
+[[analysis]]
+type = "transient"
+t_end = 0.1
+dt = 1.0e-4
+save_every = 10
+''',
+    "static": '''\
+[[analysis]]
+type = "static"
+t = 0.0
+''',
+    "modes": '''\
+[[analysis]]
+type = "modes"
+n_modes = 4
+''',
+}
+
+TOP_INTRO = (
+    "The keys at the top of the file, before any table. Each section below is an array of "
+    "tables ([[rigid_body]], ...), written once per item; every item has a `name` that is "
+    "unique in the model.")
+
+
+def assembled_example() -> str:
+    """Every example of the reference in order: one valid model file."""
+    parts = [TOP]
+    for section in ("rigid_body", "elastic_link", "joint"):
+        parts.append(SECTIONS[section][1])
+    parts.extend(JOINTS.values())
+    for section in ("joint_load", "point_load", "spring_damper", "actuator", "bushing"):
+        parts.append(SECTIONS[section][1])
+    parts.extend(ANALYSES.values())
+    parts.append(SECTIONS["monitors"][1])
+    return "\n".join(parts)
+
+
+def with_crank_drive(text: str, law: str) -> str:
+    """The assembled example with the crank driven by the example of drive law `law`."""
+    first = DRIVES["constant_speed"]
+    assert text.count(first) == 1
+    return text.replace(first, DRIVES[law])
