@@ -44,8 +44,7 @@ class RigidBody(Item):
     inertia: float = key(0.0, unit="kg m²", allowed="≥ 0",
                          doc="moment of inertia about the centre of mass (about the plane's "
                          "normal)")
-    com: Point = key((0.0, 0.0), unit="m", doc="centre of mass [x, y] in the body frame (the "
-                     "frame whose origin is where the body's joint attaches, child_at)")
+    com: Point = key((0.0, 0.0), unit="m", doc="centre of mass [x, y] in the body frame")
     points: dict[str, Point] = key(unit="m", default_factory=dict,
                                    type_text="inline table {NAME = [x, y], ...}",
                                    doc="named points [x, y] in the body frame, usable as "

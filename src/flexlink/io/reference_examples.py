@@ -16,8 +16,9 @@ gravity = [0.0, -9.81]
 #: section → (introduction, example)
 SECTIONS: dict[str, tuple[str, str]] = {
     "rigid_body": (
-        "A rigid body. Its frame has its origin where its joint attaches it (the joint's "
-        "`child_at`); `com` and `points` are given in this frame.",
+        "A rigid body. Its `com`, its `points` and the places of joints on it are given in "
+        "its body frame; with the default `child_at = [0, 0]` of the joint that places it, "
+        "the frame's origin is at that joint (docs/concepts.md, Frames).",
         '''\
 [[rigid_body]]
 name = "crank"
