@@ -40,15 +40,52 @@ def base(tmp_path_factory):
 
 
 # --- the HTML page in headless Chromium ---------------------------------------------------------
+def _find_chromium():
+    """The Chromium executable: /usr/bin/chromium, else `chromium` on PATH, else None."""
+    return CHROMIUM if os.path.exists(CHROMIUM) else shutil.which("chromium")
+
+
+def _chromium_required() -> bool:
+    """Where a missing Chromium fails instead of skipping: CI (CI=true) and .ci/run
+    (FLEXLINK_REQUIRE_CHROMIUM=1)."""
+    def on(name):
+        return os.environ.get(name, "").strip().lower() not in ("", "0", "false", "no")
+
+    return os.environ.get("CI", "").strip().lower() == "true" or on("FLEXLINK_REQUIRE_CHROMIUM")
+
+
 def _chromium():
-    exe = CHROMIUM if os.path.exists(CHROMIUM) else shutil.which("chromium")
+    exe = _find_chromium()
     if not exe:
-        why = ("chromium is not installed (needed to check the HTML page): install it with "
-               "`apt-get update && apt-get install -y chromium` (.ci/run does this)")
-        if os.environ.get("FLEXLINK_REQUIRE_CHROMIUM"):   # set by .ci/run: never skipped there
-            pytest.fail(why)
+        why = ("chromium is not installed (needed to check the HTML page in a headless "
+               "browser): install it with `apt-get update && apt-get install -y chromium` "
+               "(Debian/Ubuntu; .ci/run does this)")
+        if _chromium_required():   # CI=true or FLEXLINK_REQUIRE_CHROMIUM=1: never skipped
+            pytest.fail(why + "; required here (CI=true or FLEXLINK_REQUIRE_CHROMIUM=1)")
         pytest.skip(why)
     return exe
+
+
+@pytest.mark.parametrize("env,outcome", [
+    ({}, "skip"), ({"CI": "true"}, "fail"), ({"FLEXLINK_REQUIRE_CHROMIUM": "1"}, "fail"),
+    ({"CI": "false"}, "skip"), ({"FLEXLINK_REQUIRE_CHROMIUM": "0"}, "skip")])
+def test_missing_chromium_skips_with_a_reason_unless_required(monkeypatch, env, outcome):
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.delenv("FLEXLINK_REQUIRE_CHROMIUM", raising=False)
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setattr(os.path, "exists", lambda p: False if p == CHROMIUM else True)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    expected = pytest.skip.Exception if outcome == "skip" else pytest.fail.Exception
+    with pytest.raises(expected, match="apt-get install -y chromium"):
+        _chromium()
+
+
+def test_chromium_is_found_on_path(monkeypatch):
+    monkeypatch.setattr(os.path, "exists", lambda p: False if p == CHROMIUM else True)
+    monkeypatch.setattr(shutil, "which", lambda name: "/opt/bin/chromium" if name == "chromium"
+                        else None)
+    assert _chromium() == "/opt/bin/chromium"
 
 
 def _chrome(exe, profile, *args):
