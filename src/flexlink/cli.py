@@ -7,17 +7,28 @@ import math
 import subprocess
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import Literal, Optional
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="flexlink: dynamics of mechanisms with elastic links (FE + Kane, JAX).")
+from ._version import __version__
+
+# plain help (no Rich markup: help texts hold brackets such as [s] and [[analysis]])
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None)
+Formulation = Literal["coupled", "simplified", "linear", "rigid"]
+
+
+def _print_version(value: bool):
+    if value:
+        typer.echo(f"flexlink {__version__}")
+        raise typer.Exit()
 
 
 @app.callback()
-def _root():
-    """flexlink: dynamics of mechanisms with elastic links (finite elements + Kane, JAX)."""
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version,
+                                       is_eager=True, help="print the version and exit")):
+    """flexlink: dynamics of mechanisms with elastic links (finite elements + Kane's method,
+    JAX)."""
 
 
 def _parse_sets(sets: list[str]) -> dict[str, float]:
@@ -43,7 +54,7 @@ def _finite(x):
 
 
 @app.command()
-def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
+def bench(case: str = typer.Argument(..., metavar="CASE", help="benchmark name: spin_up_beam, "
                                      "rotating_cantilever_frequencies, slider_crank_flexible"),
           as_json: bool = typer.Option(False, "--json", help="print one JSON object per line "
                                        "on stdout (logs go to stderr)"),
@@ -52,10 +63,12 @@ def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
           elements: Optional[int] = typer.Option(None, "--elements", help="elements per elastic "
                                                  "link (default: the case's)"),
           dt: Optional[float] = typer.Option(None, "--dt", help="time step [s]"),
-          sets: list[str] = typer.Option([], "--set", help="override a [parameters] or [drive] "
-                                         "key of the case file: KEY=VALUE (repeatable)"),
-          formulation: str = typer.Option("coupled", "--formulation", help="coupled | "
-                                          "simplified | linear | rigid"),
+          sets: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help="override a "
+                                         "[parameters] or [drive] key of the case file "
+                                         "(repeatable)"),
+          formulation: Formulation = typer.Option("coupled", "--formulation",
+                                                  help="the equations (see the model-file "
+                                                  "reference, [[analysis]] formulation)"),
           peer: Optional[str] = typer.Option(None, "--peer", help="also run the case in a peer "
                                              "code (exudyn) in its own process and print ratios")):
     """Run a bundled public benchmark and report accuracy against its reference and cost."""
@@ -141,9 +154,11 @@ def _open_results(path: Path):
 
 
 @app.command()
-def check(model_file: Optional[Path] = typer.Argument(None, help="model file (TOML, "
+def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE",
+                                                      help="model file (TOML, "
                                                       "schema_version = 1)"),
-          explain: Optional[str] = typer.Option(None, "--explain", help="print the reference "
+          explain: Optional[str] = typer.Option(None, "--explain", metavar="KEY",
+                                                help="print the reference "
                                                 "entry of a model-file key instead (e.g. EI, "
                                                 "elastic_link.EI, joint.angle; see "
                                                 "docs/model-file.md)")):
@@ -152,7 +167,7 @@ def check(model_file: Optional[Path] = typer.Argument(None, help="model file (TO
     at t = 0 and over one period of the drives (rigid kinematics; a loop of rigid bodies that
     cannot close is an error, one that elastic links would have to deform to close a warning).
     Exit code 0 if fine (warnings allowed), 2 if not."""
-    from .io.runner import check_loops, load_checked
+    from .io.runner import analysis_label, check_loops, load_checked
 
     con = _console()
     if explain is not None:
@@ -167,7 +182,7 @@ def check(model_file: Optional[Path] = typer.Argument(None, help="model file (TO
     if check_loops(con, model_file, mech, analyses).errors:
         raise typer.Exit(2)
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
-              f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",
+              f"{', '.join(analysis_label(k, a) for k, a in analyses.items()) or 'none'}",
               markup=False)
 
 
@@ -189,7 +204,8 @@ def _explain(con, query: str) -> int:
 
 
 @app.command()
-def run(model_file: Path = typer.Argument(..., help="model file (TOML) with [[analysis]] tables"),
+def run(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                          help="model file (TOML) with [[analysis]] tables"),
         output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
                                               "(NetCDF-4, default <model>.nc); further "
                                               "analyses go to <name>_<analysis>.nc"),
@@ -217,7 +233,7 @@ _SWEEP_HELP = (
     "Dask cluster (--scheduler ADDR). One NetCDF file (variant × time) with the parameter "
     "values as coordinates along `variant`.\n\n"
     "Parameter paths start at an item's name: rod.E, rod.diameter, beam.EI, "
-    "hub.drive.final_speed, tip_load.force\\[1], gravity\\[1] (see flexlink.parameters).\n\n"
+    "hub.drive.final_speed, tip_load.force[1], gravity[1] (see flexlink.parameters).\n\n"
     "Example: flexlink sweep examples/spin_up_beam.toml --param beam.EI=1e4:2e4:8 --t-end 2 "
     "-o sweep.nc\n\n"
     "Exit code 0: every variant completed; 2: bad input (every problem listed, nothing run); "
@@ -226,15 +242,19 @@ _SWEEP_HELP = (
 
 
 @app.command(help=_SWEEP_HELP)
-def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an analysis of "
+def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                            help="model file (TOML) with an analysis of "
                                             "type \"transient\""),
-          param: list[str] = typer.Option([], "--param", help="NAME=START:STOP:COUNT: COUNT "
+          param: list[str] = typer.Option([], "--param", metavar="NAME=START:STOP:COUNT",
+                                          help="NAME=START:STOP:COUNT: COUNT "
                                           "values from START to STOP (both included, SI units) "
                                           "of a parameter path, e.g. beam.EI=1e4:2e4:5 or "
                                           "crank_joint.drive.speed=100:200:3 (repeatable)"),
-          values: list[str] = typer.Option([], "--values", help="NAME=v1,v2,...: explicit "
+          values: list[str] = typer.Option([], "--values", metavar="NAME=V1,V2,...",
+                                           help="NAME=v1,v2,...: explicit "
                                            "values, e.g. rod.diameter=5e-3,6e-3 (repeatable)"),
-          grid: str = typer.Option("product", "--grid", help="product: every combination "
+          grid: str = typer.Option("product", "--grid", metavar="product|zip",
+                                   help="product: every combination "
                                    "(the first parameter varies slowest); zip: the i-th "
                                    "values together (equal counts)"),
           output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
@@ -244,7 +264,8 @@ def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an
                                          "vmapped batch, one Dask task"),
           t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
                                                 "of the transient analysis (seconds)"),
-          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="run the chunks on "
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                                  help="run the chunks on "
                                                   "the Dask scheduler at tcp://HOST:PORT"),
           workers: Optional[int] = typer.Option(None, "--workers", help="run the chunks on an "
                                                 "embedded local Dask cluster of N worker "
@@ -259,15 +280,18 @@ def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an
 
 
 @app.command("modes")
-def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
-              n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", help="show the "
+def modes_cmd(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                                help="model file (TOML)"),
+              n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", metavar="N",
+                                                    help="show the "
                                                     "lowest N modes (default: the file's "
                                                     "[[analysis]] type='modes', else 10)"),
-              time_: float = typer.Option(None, "--t", help="time [s] of the drive state to "
-                                          "linearize about (default 0)"),
-              formulation: Optional[str] = typer.Option(None, "--formulation",
-                                                        help="coupled | simplified | linear | "
-                                                        "rigid")):
+              time_: Optional[float] = typer.Option(None, "--t", help="time [s] of the drive "
+                                                    "state to linearize about (default: the "
+                                                    "file's, else 0)"),
+              formulation: Optional[Formulation] = typer.Option(
+                  None, "--formulation", help="the equations (default: the file's modes "
+                  "analysis', else coupled)")):
     """Natural frequencies [rad/s and Hz] and damping ratios linearized about the static (or
     steady spinning) equilibrium of a model file."""
     from .analyses.modes import modes
@@ -296,8 +320,10 @@ def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
 
 
 @app.command()
-def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
-         variables: list[str] = typer.Argument(None, help="variables over time, e.g. "
+def plot(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
+         variables: list[str] = typer.Argument(None, metavar="VARIABLE",
+                                               help="variables over time, e.g. "
                                                "beam_tip_transverse hub_drive_force; pick a "
                                                "node or element with NAME[K] "
                                                "(beam_bending_moment[0]); none: list them"),
@@ -341,7 +367,8 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
 
 
 @app.command()
-def animate(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def animate(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
             output: Path = typer.Option(..., "-o", "--output", help="animation file: .gif or "
                                         ".mp4 (bundled ffmpeg, no system ffmpeg needed)"),
             fps: int = typer.Option(20, "--fps", help="frames per second"),
@@ -365,7 +392,8 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
 
 
 @app.command()
-def export(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def export(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
            vtu: Path = typer.Option(..., "--vtu", help="folder for the VTU files and the PVD "
                                     "time series (open the .pvd in ParaView)"),
            every: int = typer.Option(1, "--every", help="export every N-th saved time")):
@@ -382,7 +410,8 @@ def export(results: Path = typer.Argument(..., help="results file (.nc) from `fl
 
 
 @app.command()
-def html(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def html(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
          output: Path = typer.Option(..., "-o", "--output", help="HTML page to write "
                                      "(standalone, works offline; open page.html#frame=K "
                                      "for frame K)"),

@@ -50,6 +50,12 @@ def load_checked(console, path):
     return None if res is None else (res.mechanism, res.analyses, res.sha256)
 
 
+def analysis_label(key: str, a) -> str:
+    """How an analysis is named in summaries: its name, with its type where the name is not
+    the type ("transient", "fast (transient)", "transient_2 (transient)")."""
+    return key if key == a.type else f"{key} ({a.type})"
+
+
 def horizon(analyses, t_end=None) -> float | None:
     """The end time [s] of the transient analyses (the `--t-end` override where given), None
     without a transient analysis."""
@@ -250,7 +256,10 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     code, first = EXIT_OK, True
     models = {}
     for key, a in analyses.items():
-        console.print(f"[bold]{key}[/bold] ({a.type}, formulation {a.formulation})")
+        from rich.text import Text
+
+        console.print(Text.assemble((analysis_label(key, a), "bold"),
+                                    f", formulation {a.formulation}"))
         if a.formulation not in models:
             models[a.formulation] = mech.compile(formulation=a.formulation)
         model = models[a.formulation]
