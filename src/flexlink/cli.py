@@ -166,8 +166,10 @@ def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE"
     unknown names, non-physical values) with how to fix it, then whether its loops can close:
     at t = 0 and over one period of the drives (rigid kinematics; a loop of rigid bodies that
     cannot close is an error, one that elastic links would have to deform to close a warning).
-    Exit code 0 if fine (warnings allowed), 2 if not."""
-    from .io.runner import analysis_label, check_loops, load_checked
+    Values that are valid but look like a unit slip (a section larger than its link, E outside
+    1 MPa to 1 TPa, a density outside 10 to 25000 kg/m³) are reported as hints. Exit code 0 if
+    fine (warnings and hints allowed), 2 if not."""
+    from .io.runner import analysis_label, check_loops, load_checked, print_hints
 
     con = _console()
     if explain is not None:
@@ -179,11 +181,12 @@ def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE"
     if loaded is None:
         raise typer.Exit(2)
     mech, analyses, _ = loaded
+    hints = print_hints(con, model_file, mech)
     if check_loops(con, model_file, mech, analyses).errors:
         raise typer.Exit(2)
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
-              f"{', '.join(analysis_label(k, a) for k, a in analyses.items()) or 'none'}",
-              markup=False)
+              f"{', '.join(analysis_label(k, a) for k, a in analyses.items()) or 'none'}"
+              + (f"; {len(hints)} hint(s) above" if hints else ""), markup=False)
 
 
 def _explain(con, query: str) -> int:

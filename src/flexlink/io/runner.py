@@ -56,6 +56,18 @@ def analysis_label(key: str, a) -> str:
     return key if key == a.type else f"{key} ({a.type})"
 
 
+def print_hints(console, path, mech) -> list:
+    """Print the sanity hints of a mechanism (`flexlink.model.sanity`: values that are valid
+    but look like a unit slip) as "hint:" lines with their fix; returns them."""
+    from ..model.sanity import sanity_hints
+
+    hints = sanity_hints(mech)
+    for h in hints:
+        console.print(f"{path}: hint: {h.item}: {h.message}", style="yellow", markup=False)
+        console.print(f"      fix: {h.fix}", style="dim", markup=False)
+    return hints
+
+
 def horizon(analyses, t_end=None) -> float | None:
     """The end time [s] of the transient analyses (the `--t-end` override where given), None
     without a transient analysis."""
@@ -243,6 +255,7 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     if loaded is None:
         return EXIT_INPUT
     mech, analyses, sha = loaded.mechanism, loaded.analyses, loaded.sha256
+    print_hints(console, path, mech)
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
     closure = check_loops(console, path, mech, analyses, t_end) if analyses else None
