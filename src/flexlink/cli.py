@@ -4,8 +4,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 from typing import Literal, Optional
 
@@ -111,28 +109,13 @@ def bench(case: str = typer.Argument(..., metavar="CASE", help="benchmark name: 
 
 
 def _run_peer(peer: str, case: str, elements, dt, sets) -> dict:
-    if peer != "exudyn":
-        typer.echo(f"error: unknown peer {peer!r}; known: exudyn", err=True)
+    from .benchmarks.peer import run_peer
+
+    try:
+        return run_peer(peer, case, elements=elements, dt=dt, sets=sets)
+    except RuntimeError as exc:
+        typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2)
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "peers" / "exudyn_peer.py"
-    if not script.exists():
-        typer.echo("error: the Exudyn peer models live in the repository's benchmarks/peers/; "
-                   "run from a clone of flexlink", err=True)
-        raise typer.Exit(2)
-    cmd = [sys.executable, str(script), case]
-    if elements:
-        cmd += ["--elements", str(elements)]
-    if dt:
-        cmd += ["--dt", str(dt)]
-    for s in sets:
-        cmd += ["--set", s]
-    out = subprocess.run(cmd, capture_output=True, text=True)
-    if out.returncode != 0:
-        typer.echo(out.stderr, err=True)
-        typer.echo("error: the peer run failed (is exudyn installed? pip install "
-                   "'flexlink[bench]')", err=True)
-        raise typer.Exit(2)
-    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 # --- model files, results and pictures ---------------------------------------------------------
@@ -173,7 +156,9 @@ def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE"
 
     con = _console()
     if explain is not None:
-        raise typer.Exit(_explain(con, explain))
+        from .io.reference import print_explain
+
+        raise typer.Exit(print_explain(con, explain))
     if model_file is None:
         typer.echo("error: give the model file to check (or --explain KEY)", err=True)
         raise typer.Exit(2)
@@ -187,23 +172,6 @@ def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE"
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
               f"{', '.join(analysis_label(k, a) for k, a in analyses.items()) or 'none'}"
               + (f"; {len(hints)} hint(s) above" if hints else ""), markup=False)
-
-
-def _explain(con, query: str) -> int:
-    """Print the reference entries a key names (`flexlink.io.reference.explain`); the exit
-    code (2 when it names none)."""
-    from .io.reference import explain, suggestions
-
-    found = explain(query)
-    if not found:
-        near = suggestions(query)
-        typer.echo(f"error: {query!r} is not a model-file key" + (
-            f"; did you mean: {', '.join(near)}?" if near else " (docs/model-file.md lists "
-            "them all)"), err=True)
-        return 2
-    for i, e in enumerate(found):
-        con.print(("\n" if i else "") + e.text(), markup=False)
-    return 0
 
 
 @app.command()

@@ -300,6 +300,21 @@ def suggestions(query: str, n: int = 5) -> list[str]:
                               + difflib.get_close_matches(last, keys, n=n, cutoff=0.6)))[:n]
 
 
+def print_explain(console, query: str) -> int:
+    """Print the entries a query names on a rich console (`flexlink check --explain`); the exit
+    code: 0, or 2 (after a message with the nearest keys on stderr) when it names none."""
+    found = explain(query)
+    if not found:
+        near = suggestions(query)
+        print(f"error: {query!r} is not a model-file key" + (
+            f"; did you mean: {', '.join(near)}?" if near else " (docs/model-file.md lists "
+            "them all)"), file=sys.stderr)
+        return 2
+    for i, e in enumerate(found):
+        console.print(("\n" if i else "") + e.text(), markup=False)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write the reference page to stdout (or to the file given as the one argument)."""
     argv = sys.argv[1:] if argv is None else argv
