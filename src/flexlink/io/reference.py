@@ -246,8 +246,8 @@ Columns: **type** — how the value is written in TOML; **unit** — its SI unit
 dimensionless number or count; empty: the value is not a number: a name, a choice, true/false
 or a table; "rad or m" where it depends on the joint type: rad on a revolute, m on a prismatic
 joint); **default** — the value when the key is left out (`required`: it must be given; `not
-set`: absent, see the description); **allowed** — the values accepted (ranges are checked when
-the model is compiled, with the item's name and line).
+set`: absent, see the description); **allowed** — the values accepted (checked when the file
+is read and the model compiled; each problem names the item and its line).
 
 Places (`parent_at`, `child_at`, `at`, `at_a`, `at_b`): on the ground or a rigid body a point
 `[x, y]` [m] in its frame or the name of one of its `points`; on an elastic link a node:
