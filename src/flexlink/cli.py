@@ -3,47 +3,33 @@ from __future__ import annotations
 
 import csv
 import json
-import math
-import subprocess
-import sys
 from pathlib import Path
-from typing import Optional
+from typing import Literal, Optional
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="flexlink: dynamics of mechanisms with elastic links (FE + Kane, JAX).")
+from ._version import __version__
+
+# plain help (no Rich markup: help texts hold brackets such as [s] and [[analysis]])
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None)
+Formulation = Literal["coupled", "simplified", "linear", "rigid"]
+
+
+def _print_version(value: bool):
+    if value:
+        typer.echo(f"flexlink {__version__}")
+        raise typer.Exit()
 
 
 @app.callback()
-def _root():
-    """flexlink: dynamics of mechanisms with elastic links (finite elements + Kane, JAX)."""
-
-
-def _parse_sets(sets: list[str]) -> dict[str, float]:
-    out = {}
-    for s in sets:
-        if "=" not in s:
-            raise typer.BadParameter(f"--set {s!r}: expected KEY=VALUE, e.g. final_speed_ws=4")
-        k, v = s.split("=", 1)
-        try:
-            out[k.strip()] = float(v)
-        except ValueError:
-            if not v.strip().replace("_", "").isalnum():
-                raise typer.BadParameter(f"--set {s!r}: VALUE must be a number, or a model "
-                                         "choice such as beam=large_rotation") from None
-            out[k.strip()] = v.strip()     # a model choice (the case's [choices] table)
-    return out
-
-
-def _finite(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version,
+                                       is_eager=True, help="print the version and exit")):
+    """flexlink: dynamics of mechanisms with elastic links (finite elements + Kane's method,
+    JAX)."""
 
 
 @app.command()
-def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
+def bench(case: str = typer.Argument(..., metavar="CASE", help="benchmark name: spin_up_beam, "
                                      "rotating_cantilever_frequencies, slider_crank_flexible"),
           as_json: bool = typer.Option(False, "--json", help="print one JSON object per line "
                                        "on stdout (logs go to stderr)"),
@@ -52,21 +38,24 @@ def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
           elements: Optional[int] = typer.Option(None, "--elements", help="elements per elastic "
                                                  "link (default: the case's)"),
           dt: Optional[float] = typer.Option(None, "--dt", help="time step [s]"),
-          sets: list[str] = typer.Option([], "--set", help="override a [parameters] or [drive] "
-                                         "key of the case file: KEY=VALUE (repeatable)"),
-          formulation: str = typer.Option("coupled", "--formulation", help="coupled | "
-                                          "simplified | linear | rigid"),
+          sets: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help="override a "
+                                         "[parameters] or [drive] key of the case file "
+                                         "(repeatable)"),
+          formulation: Formulation = typer.Option("coupled", "--formulation",
+                                                  help="the equations (see the model-file "
+                                                  "reference, [[analysis]] formulation)"),
           peer: Optional[str] = typer.Option(None, "--peer", help="also run the case in a peer "
                                              "code (exudyn) in its own process and print ratios")):
     """Run a bundled public benchmark and report accuracy against its reference and cost."""
     from .benchmarks import CASES, run_case
+    from .benchmarks.peer import finite, parse_sets
     from .errors import FlexlinkError
 
     if case not in CASES:
         typer.echo(f"error: unknown case {case!r}; known: {', '.join(CASES)}", err=True)
         raise typer.Exit(2)
     try:
-        overrides = _parse_sets(sets)
+        overrides = parse_sets(sets)
         rec = run_case(case, elements=elements, dt=dt, overrides=overrides,
                        formulation=formulation, series=csv_path is not None)
     except (KeyError, typer.BadParameter, FlexlinkError) as exc:
@@ -90,7 +79,7 @@ def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
                           "peak_rss_ratio": rec["peak_rss_mb"] / peer_rec["peak_rss_mb"]})
     for line in lines:
         if as_json:
-            typer.echo(json.dumps({k: _finite(v) for k, v in line.items()}))
+            typer.echo(json.dumps({k: finite(v) for k, v in line.items()}))
         else:
             for k, v in line.items():
                 typer.echo(f"{k:>42}: {v}")
@@ -98,28 +87,13 @@ def bench(case: str = typer.Argument(..., help="benchmark name: spin_up_beam, "
 
 
 def _run_peer(peer: str, case: str, elements, dt, sets) -> dict:
-    if peer != "exudyn":
-        typer.echo(f"error: unknown peer {peer!r}; known: exudyn", err=True)
+    from .benchmarks.peer import run_peer
+
+    try:
+        return run_peer(peer, case, elements=elements, dt=dt, sets=sets)
+    except RuntimeError as exc:
+        typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2)
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "peers" / "exudyn_peer.py"
-    if not script.exists():
-        typer.echo("error: the Exudyn peer models live in the repository's benchmarks/peers/; "
-                   "run from a clone of flexlink", err=True)
-        raise typer.Exit(2)
-    cmd = [sys.executable, str(script), case]
-    if elements:
-        cmd += ["--elements", str(elements)]
-    if dt:
-        cmd += ["--dt", str(dt)]
-    for s in sets:
-        cmd += ["--set", s]
-    out = subprocess.run(cmd, capture_output=True, text=True)
-    if out.returncode != 0:
-        typer.echo(out.stderr, err=True)
-        typer.echo("error: the peer run failed (is exudyn installed? pip install "
-                   "'flexlink[bench]')", err=True)
-        raise typer.Exit(2)
-    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 # --- model files, results and pictures ---------------------------------------------------------
@@ -141,50 +115,61 @@ def _open_results(path: Path):
 
 
 def _one_variant(ds, variant: Optional[int]):
-    """A run-file view of a results file: a sweep file's variant `variant` (required there),
-    or the file itself."""
-    if "variant" not in ds.dims:
-        if variant is not None:
-            typer.echo("error: --variant is for sweep files (this file has no variants)",
-                       err=True)
-            raise typer.Exit(2)
-        return ds
-    n = ds.sizes["variant"]
-    if variant is None or not 0 <= variant < n:
-        from .viz.plots import variant_label
+    """A sweep file's variant `variant`, or the run file itself (`one_variant`); exit 2 with
+    the message where that is not possible."""
+    from .io.results_command import one_variant
 
-        typer.echo(f"error: this is a sweep file of {n} variants: pick one with --variant K "
-                   f"(0..{n - 1}), e.g. {variant_label(ds, 0)}", err=True)
+    try:
+        return one_variant(ds, variant)
+    except ValueError as exc:
+        typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2)
-    return ds.isel(variant=variant)
 
 
 _VARIANT_HELP = "sweep files: the variant to draw (0-based)"
 
 
 @app.command()
-def check(model_file: Path = typer.Argument(..., help="model file (TOML, schema_version = 1)")):
+def check(model_file: Optional[Path] = typer.Argument(None, metavar="MODEL_FILE",
+                                                      help="model file (TOML, "
+                                                      "schema_version = 1)"),
+          explain: Optional[str] = typer.Option(None, "--explain", metavar="KEY",
+                                                help="print the reference "
+                                                "entry of a model-file key instead (e.g. EI, "
+                                                "elastic_link.EI, joint.angle; see "
+                                                "docs/model-file.md)")):
     """Check a model file and list every problem (syntax, types, missing or unknown keys,
     unknown names, non-physical values) with how to fix it, then whether its loops can close:
     at t = 0 and over one period of the drives (rigid kinematics; a loop of rigid bodies that
     cannot close is an error, one that elastic links would have to deform to close a warning).
-    Exit code 0 if fine (warnings allowed), 2 if not."""
-    from .io.runner import check_loops, load_checked
+    Values that are valid but look like a unit slip (a section larger than its link, E outside
+    1 MPa to 1 TPa, a density outside 10 to 25000 kg/m³) are reported as hints. Exit code 0 if
+    fine (warnings and hints allowed), 2 if not."""
+    from .io.runner import analysis_label, check_loops, load_checked, print_hints
 
     con = _console()
+    if explain is not None:
+        from .io.reference import print_explain
+
+        raise typer.Exit(print_explain(con, explain))
+    if model_file is None:
+        typer.echo("error: give the model file to check (or --explain KEY)", err=True)
+        raise typer.Exit(2)
     loaded = load_checked(con, model_file)
     if loaded is None:
         raise typer.Exit(2)
     mech, analyses, _ = loaded
+    hints = print_hints(con, model_file, mech)
     if check_loops(con, model_file, mech, analyses).errors:
         raise typer.Exit(2)
     con.print(f"{model_file}: OK — {len(mech.items)} items, analyses: "
-              f"{', '.join(f'{k} ({a.type})' for k, a in analyses.items()) or 'none'}",
-              markup=False)
+              f"{', '.join(analysis_label(k, a) for k, a in analyses.items()) or 'none'}"
+              + (f"; {len(hints)} hint(s) above" if hints else ""), markup=False)
 
 
 @app.command()
-def run(model_file: Path = typer.Argument(..., help="model file (TOML) with [[analysis]] tables"),
+def run(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                          help="model file (TOML) with [[analysis]] tables"),
         output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
                                               "(NetCDF-4, default <model>.nc); further "
                                               "analyses go to <name>_<analysis>.nc"),
@@ -212,7 +197,7 @@ _SWEEP_HELP = (
     "Dask cluster (--scheduler ADDR). One NetCDF file (variant × time) with the parameter "
     "values as coordinates along `variant`.\n\n"
     "Parameter paths start at an item's name: rod.E, rod.diameter, beam.EI, "
-    "hub.drive.final_speed, tip_load.force\\[1], gravity\\[1] (see flexlink.parameters).\n\n"
+    "hub.drive.final_speed, tip_load.force[1], gravity[1] (see flexlink.parameters).\n\n"
     "Example: flexlink sweep examples/spin_up_beam.toml --param beam.EI=1e4:2e4:8 --t-end 2 "
     "-o sweep.nc\n\n"
     "Exit code 0: every variant completed; 2: bad input (every problem listed, nothing run); "
@@ -221,15 +206,19 @@ _SWEEP_HELP = (
 
 
 @app.command(help=_SWEEP_HELP)
-def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an analysis of "
+def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                            help="model file (TOML) with an analysis of "
                                             "type \"transient\""),
-          param: list[str] = typer.Option([], "--param", help="NAME=START:STOP:COUNT: COUNT "
+          param: list[str] = typer.Option([], "--param", metavar="NAME=START:STOP:COUNT",
+                                          help="NAME=START:STOP:COUNT: COUNT "
                                           "values from START to STOP (both included, SI units) "
                                           "of a parameter path, e.g. beam.EI=1e4:2e4:5 or "
                                           "crank_joint.drive.speed=100:200:3 (repeatable)"),
-          values: list[str] = typer.Option([], "--values", help="NAME=v1,v2,...: explicit "
+          values: list[str] = typer.Option([], "--values", metavar="NAME=V1,V2,...",
+                                           help="NAME=v1,v2,...: explicit "
                                            "values, e.g. rod.diameter=5e-3,6e-3 (repeatable)"),
-          grid: str = typer.Option("product", "--grid", help="product: every combination "
+          grid: str = typer.Option("product", "--grid", metavar="product|zip",
+                                   help="product: every combination "
                                    "(the first parameter varies slowest); zip: the i-th "
                                    "values together (equal counts)"),
           output: Optional[Path] = typer.Option(None, "-o", "--output", help="results file "
@@ -239,7 +228,8 @@ def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an
                                          "vmapped batch, one Dask task"),
           t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
                                                 "of the transient analysis (seconds)"),
-          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="run the chunks on "
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                                  help="run the chunks on "
                                                   "the Dask scheduler at tcp://HOST:PORT"),
           workers: Optional[int] = typer.Option(None, "--workers", help="run the chunks on an "
                                                 "embedded local Dask cluster of N worker "
@@ -258,15 +248,18 @@ def sweep(model_file: Path = typer.Argument(..., help="model file (TOML) with an
 
 
 @app.command("modes")
-def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
-              n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", help="show the "
+def modes_cmd(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                                help="model file (TOML)"),
+              n_modes: Optional[int] = typer.Option(None, "-n", "--n-modes", metavar="N",
+                                                    help="show the "
                                                     "lowest N modes (default: the file's "
                                                     "[[analysis]] type='modes', else 10)"),
-              time_: float = typer.Option(None, "--t", help="time [s] of the drive state to "
-                                          "linearize about (default 0)"),
-              formulation: Optional[str] = typer.Option(None, "--formulation",
-                                                        help="coupled | simplified | linear | "
-                                                        "rigid"),
+              time_: Optional[float] = typer.Option(None, "--t", help="time [s] of the drive "
+                                                    "state to linearize about (default: the "
+                                                    "file's, else 0)"),
+              formulation: Optional[Formulation] = typer.Option(
+                  None, "--formulation", help="the equations (default: the file's modes "
+                  "analysis', else coupled)"),
               output: Optional[Path] = typer.Option(None, "-o", "--output", help="modes file "
                                                     "(NetCDF: frequencies, damping ratios, "
                                                     "mode shapes), written atomically"),
@@ -280,65 +273,18 @@ def modes_cmd(model_file: Path = typer.Argument(..., help="model file (TOML)"),
     """Natural frequencies [rad/s and Hz] and damping ratios linearized about the static (or
     steady spinning) equilibrium of a model file; mode shapes to a file, a picture or an
     animation."""
-    from .analyses.modes import modes
-    from .errors import FlexlinkError
-    from .io.runner import load_checked, print_modes
+    from .io.modes_command import run_modes_command
 
-    con = _console()
-    loaded = load_checked(con, model_file)
-    if loaded is None:
-        raise typer.Exit(2)
-    mech, analyses, _ = loaded
-    a = next((x for x in analyses.values() if x.type == "modes"), None)
-    n = n_modes or (a.n_modes if a and a.n_modes else 10)
-    if n < 1:
-        typer.echo(f"error: --n-modes must be ≥ 1, got {n}", err=True)
-        raise typer.Exit(2)
-    form = formulation or (a.formulation if a else "coupled")
-    try:
-        model = mech.compile(formulation=form)
-        res = modes(model, time_ if time_ is not None else (a.t if a else 0.0),
-                    gyroscopic=a.gyroscopic if a else True, n_modes=n)
-    except FlexlinkError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(3 if not isinstance(exc, ValueError) else 2)
-    print_modes(con, res)
-    if output is not None:
-        from .io.netcdf import write_results
-        from .results.modal import modes_dataset
-
-        p = write_results(modes_dataset(res, model, model_file=str(model_file)), output)
-        con.print(f"  modes file: {p}", markup=False)
-    if picture is not None or animate is not None:
-        if not 1 <= mode <= res.n_modes:
-            typer.echo(f"error: --mode must be 1..{res.n_modes}, got {mode}", err=True)
-            raise typer.Exit(2)
-        from .results.dataset import to_dataset
-        from .results.modal import mode_solution
-
-        sol = mode_solution(res, model, mode - 1)
-        ds = to_dataset(sol, mech, stresses=False, analysis=f"mode {mode}", loads=False)
-        ds.attrs["title"] = (f"mode {mode}: ω = {float(res.frequencies[mode - 1]):.6g} rad/s "
-                             f"(amplitude {sol.extra['amplitude']:.3g})")
-        try:
-            if picture is not None:
-                from .viz.plots import snapshot
-
-                snapshot(ds, picture, time=float(sol.t[(sol.t.size - 1) // 4]))
-                con.print(f"  picture: {picture}", markup=False)
-            if animate is not None:
-                from .viz.animate import animate as _animate
-
-                _animate(ds, animate)
-                con.print(f"  animation: {animate}", markup=False)
-        except ValueError as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(2)
+    raise typer.Exit(run_modes_command(_console(), model_file, n_modes=n_modes, t=time_,
+                                       formulation=formulation, output=output, mode=mode,
+                                       picture=picture, animate=animate))
 
 
 @app.command()
-def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
-         variables: list[str] = typer.Argument(None, help="variables over time, e.g. "
+def plot(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
+         variables: list[str] = typer.Argument(None, metavar="VARIABLE",
+                                               help="variables over time, e.g. "
                                                "beam_tip_transverse hub_drive_force; pick a "
                                                "node or element with NAME[K] "
                                                "(beam_bending_moment[0]); none: list them"),
@@ -365,43 +311,17 @@ def plot(results: Path = typer.Argument(..., help="results file (.nc) from `flex
                                     "the magnitude), max, min, final or mean over time")):
     """Plot named outputs over time (one panel each; a sweep file overlays its variants), one
     output against a sweep parameter, or a snapshot of the mechanism."""
-    from .viz.plots import plot_against, plot_series
-    from .viz.plots import snapshot as snap
+    from .io.results_command import run_plot_command
 
-    ds = _open_results(results)
-    if not variables and not snapshot:
-        typer.echo("variables over time in " + str(results) + ":")
-        for n in ds.data_vars:
-            v = ds[n]
-            if "time" in v.dims:
-                extra = [f"{d}={v.sizes[d]}" for d in v.dims if d not in ("time", "variant")]
-                typer.echo(f"  {n}{'[K] (' + ', '.join(extra) + ')' if extra else ''}  "
-                           f"[{v.attrs.get('units', '')}]  {v.attrs.get('long_name', '')}")
-        if output is None:
-            return
-        typer.echo("error: name the variables to plot", err=True)
-        raise typer.Exit(2)
-    if output is None:
-        typer.echo("error: give the picture file with -o FILE.png|.svg|.pdf", err=True)
-        raise typer.Exit(2)
-    try:
-        if snapshot:
-            one = variants if variants is None else int(variants)
-            snap(_one_variant(ds, one), output, time=at_time, scale=scale, color=color)
-        elif against is not None:
-            if len(variables) != 1:
-                raise ValueError("--against plots one output: name exactly one variable")
-            plot_against(ds, variables[0], against, output, reduce=reduce)
-        else:
-            plot_series(ds, variables, output, variants=variants)
-    except (KeyError, ValueError) as exc:
-        typer.echo(f"error: {exc.args[0] if exc.args else exc}", err=True)
-        raise typer.Exit(2)
-    typer.echo(f"wrote {output}")
+    raise typer.Exit(run_plot_command(_open_results(results), results, variables, output=output,
+                                      snapshot=snapshot, at_time=at_time, scale=scale,
+                                      color=color, variants=variants, against=against,
+                                      reduce=reduce))
 
 
 @app.command()
-def animate(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def animate(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
             output: Path = typer.Option(..., "-o", "--output", help="animation file: .gif or "
                                         ".mp4 (bundled ffmpeg, no system ffmpeg needed)"),
             fps: int = typer.Option(20, "--fps", help="frames per second"),
@@ -431,7 +351,8 @@ def animate(results: Path = typer.Argument(..., help="results file (.nc) from `f
 
 
 @app.command()
-def export(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def export(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
            vtu: Path = typer.Option(..., "--vtu", help="folder for the VTU files and the PVD "
                                     "time series (open the .pvd in ParaView)"),
            every: int = typer.Option(1, "--every", help="export every N-th saved time"),
@@ -453,7 +374,8 @@ def export(results: Path = typer.Argument(..., help="results file (.nc) from `fl
 
 
 @app.command()
-def html(results: Path = typer.Argument(..., help="results file (.nc) from `flexlink run`"),
+def html(results: Path = typer.Argument(..., metavar="RESULTS",
+                                       help="results file (.nc) from `flexlink run`"),
          output: Path = typer.Option(..., "-o", "--output", help="HTML page to write "
                                      "(standalone, works offline; open page.html#frame=K "
                                      "for frame K)"),

@@ -50,6 +50,24 @@ def load_checked(console, path):
     return None if res is None else (res.mechanism, res.analyses, res.sha256)
 
 
+def analysis_label(key: str, a) -> str:
+    """How an analysis is named in summaries: its name, with its type where the name is not
+    the type ("transient", "fast (transient)", "transient_2 (transient)")."""
+    return key if key == a.type else f"{key} ({a.type})"
+
+
+def print_hints(console, path, mech) -> list:
+    """Print the sanity hints of a mechanism (`flexlink.model.sanity`: values that are valid
+    but look like a unit slip) as "hint:" lines with their fix; returns them."""
+    from ..model.sanity import sanity_hints
+
+    hints = sanity_hints(mech)
+    for h in hints:
+        console.print(f"{path}: hint: {h.item}: {h.message}", style="yellow", markup=False)
+        console.print(f"      fix: {h.fix}", style="dim", markup=False)
+    return hints
+
+
 def horizon(analyses, t_end=None) -> float | None:
     """The end time [s] of the transient analyses (the `--t-end` override where given), None
     without a transient analysis."""
@@ -257,6 +275,7 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     if loaded is None:
         return EXIT_INPUT
     mech, analyses, sha = loaded.mechanism, loaded.analyses, loaded.sha256
+    print_hints(console, path, mech)
     if only:
         analyses = {k: v for k, v in analyses.items() if v.type in only}
     closure = check_loops(console, path, mech, analyses, t_end) if analyses else None
@@ -270,7 +289,10 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     code, first = EXIT_OK, True
     models = {}
     for key, a in analyses.items():
-        console.print(f"[bold]{key}[/bold] ({a.type}, formulation {a.formulation})")
+        from rich.text import Text
+
+        console.print(Text.assemble((analysis_label(key, a), "bold"),
+                                    f", formulation {a.formulation}"))
         if a.formulation not in models:
             models[a.formulation] = mech.compile(formulation=a.formulation)
         model = models[a.formulation]
