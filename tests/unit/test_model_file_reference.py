@@ -130,3 +130,14 @@ def test_a_quantity_given_two_ways_is_rejected_naming_link_and_keys(section, key
 
 def test_E_with_EA_alone_only_gives_the_area_and_is_accepted():
     _link(EA=1e6, EI=10.0, mass_per_length=1.0, E=2e11).compile()
+
+
+def test_families_registered_by_users_or_tests_stay_out_of_the_page():
+    """The page lists flexlink's own element families, whatever else a process registered
+    (the test suite registers two of its own)."""
+    from tests.families import bar  # noqa: F401  (registers "test_bar")
+
+    from flexlink.elements.family import FAMILIES
+    assert "test_bar" in FAMILIES
+    assert "test_bar" not in ref.markdown()
+    assert DOC.read_text(encoding="utf-8") == ref.markdown()

@@ -159,9 +159,17 @@ def _literals(ann) -> list:
     return [v for a in typing.get_args(ann) for v in _literals(a)]
 
 
+def _builtin(table: dict) -> dict:
+    """The entries of a registry that flexlink itself registers (a user's or a test's own
+    element families, joint types and drive laws are not part of the reference page)."""
+    def module(v):
+        return (v if isinstance(v, type) else type(v)).__module__
+    return {k: v for k, v in table.items() if module(v).startswith("flexlink.")}
+
+
 def _allowed_text(cls, name, field) -> str:
     if cls is ElasticLink and name == "beam":          # the registered element families
-        return ", ".join(json.dumps(f) for f in FAMILIES)
+        return ", ".join(json.dumps(f) for f in _builtin(FAMILIES))
     if "allowed" in _extra(field):
         return _extra(field)["allowed"]
     lits = _literals(field.annotation)
@@ -198,12 +206,12 @@ def tables() -> list[Table]:
            Table("[[rigid_body]]", "rigid_body", RigidBody, *s["rigid_body"]),
            Table("[[elastic_link]]", "elastic_link", ElasticLink, *s["elastic_link"]),
            Table("[[joint]]", "joint", JointType, *s["joint"])]
-    for tag, cls in JOINT_TYPES.items():
+    for tag, cls in _builtin(JOINT_TYPES).items():
         out.append(Table(f'[[joint]] type = "{tag}"', f"joint.{tag}", cls,
                          _first_paragraph(cls), ex.JOINTS.get(tag, ""), skip=JointType,
                          level=3))
     out.append(Table("Drive laws", "drive", DriveLaw, ex.DRIVE_INTRO, ""))
-    for tag, cls in DRIVE_LAWS.items():
+    for tag, cls in _builtin(DRIVE_LAWS).items():
         out.append(Table(f'law = "{tag}"', f"drive.{tag}", cls, _first_paragraph(cls),
                          f"drive = {ex.DRIVES[tag]}" if tag in ex.DRIVES else "", level=3))
     for section, cls in (("joint_load", JointLoad), ("point_load", PointLoad),
