@@ -176,3 +176,27 @@ def test_sweep_equals_single_runs():
         np.testing.assert_array_equal(res.newton_iterations[k], sol.newton_iterations)
         for a, b in ((res.q[k], sol.q), (res.qd[k], sol.qd)):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.max(np.abs(b)))
+
+
+def test_changing_dt_or_save_every_reuses_the_compiled_time_loop(monkeypatch):
+    """dt, the run length and save_every are traced in the chunk program: a second run with
+    other values traces nothing new, and saving every k-th step gives the same states."""
+    from flexlink.integrators import loop
+    from flexlink.library import spin_up_beam
+
+    traces = []
+    real = loop.advance_blocks
+
+    def counted(*a, **k):
+        traces.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(loop, "advance_blocks", counted)
+    model = spin_up_beam(elements=2).compile()
+    every = fl.simulate(model, 0.06, 1e-3, save_every=1, monitors=None)
+    n = len(traces)
+    sparse = fl.simulate(model, 0.06, 1e-3, save_every=3, monitors=None)
+    other = fl.simulate(model, 0.05, 2e-3, save_every=5, monitors=None)
+    assert len(traces) == n, "a dt or save_every change traced the time loop again"
+    np.testing.assert_array_equal(sparse.q, every.q[::3])
+    assert other.t[-1] == pytest.approx(0.05) and other.q.shape[0] == 6

@@ -88,19 +88,35 @@ def advance_blocks(model: Model, integ, carry: Carry, h, n_active, n_blocks: int
         # unbatched step count still skips the steps past n_active
         return jax.lax.cond(i < n_active, live, frozen, c)
 
+    if isinstance(save_every, (int, np.integer)):
+        def steps(c, b):
+            c, (its, sub) = jax.lax.scan(one, c, b * save_every + jnp.arange(save_every))
+            return c, jnp.sum(its), jnp.sum(sub)
+    else:
+        # a traced save_every (forward runs): one compiled program for every save_every; a
+        # fori_loop with a traced count is a while_loop, so not for reverse-mode runs
+        def steps(c, b):
+            def body(k, acc):
+                c, its, sub = acc
+                c, (i, s) = one(c, b * save_every + k)
+                return c, its + i.astype(its.dtype), sub + s.astype(sub.dtype)
+            return jax.lax.fori_loop(0, save_every, body,
+                                     (c, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32)))
+
     def block(c, b):
-        c, (its, sub) = jax.lax.scan(one, c, b * save_every + jnp.arange(save_every))
+        c, its, sub = steps(c, b)
         s = c.st
-        return c, (s.t, s.q, s.qd, s.qdd, s.lam, jnp.sum(its), jnp.sum(sub))
+        return c, (s.t, s.q, s.qd, s.qdd, s.lam, its, sub)
 
     return jax.lax.scan(block, carry, jnp.arange(n_blocks))
 
 
 @eqx.filter_jit
-def run_chunk(model: Model, integ, carry: Carry, h, n_active, n_blocks: int, save_every: int,
+def run_chunk(model: Model, integ, carry: Carry, h, n_active, n_blocks: int, save_every,
               lock_check: bool, batched: bool):
     """`advance_blocks` compiled; with batched=True vmapped over the leading axis of model.p
-    and the carry (one compiled program per model structure and batch shape)."""
+    and the carry (one compiled program per model structure and batch shape). h, n_active
+    and save_every are traced: a change of dt, run length or save_every reuses the program."""
     if not batched:
         return advance_blocks(model, integ, carry, h, n_active, n_blocks, save_every,
                               lock_check)
@@ -161,7 +177,8 @@ def run_steps(model: Model, integ, st0: State, *, dt: float, n_steps: int,
     while done < n_steps:
         nb = min(per_chunk, (n_steps - done) // save_every)
         carry, out = run_chunk(model, integ, carry, h, jnp.asarray(nb * save_every),
-                               CHUNK_BLOCKS, save_every, lock_check, batched)
+                               CHUNK_BLOCKS, jnp.asarray(save_every, dtype=jnp.int32),
+                               lock_check, batched)
         axis = 1 if batched else 0
         outs.append(tuple(np.take(np.asarray(o), np.arange(nb), axis=axis) for o in out))
         done += nb * save_every
