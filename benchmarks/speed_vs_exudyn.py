@@ -168,12 +168,16 @@ def _child_startup_flexlink() -> None:
 
 
 # --- the parent -----------------------------------------------------------------------------
+OLD_SITE: list[str] = []    # --old-site: the old checkout's own dependency versions, first
+
+
 def _spawn(code: str, args: list[str], checkout: Path | None) -> tuple[dict, float]:
     """Run this file as a child for `code` ('new'/'old' flexlink from `checkout`, or
     'exudyn'); returns (its JSON record, the wall time from spawn to exit)."""
     env = dict(os.environ)
     if checkout is not None:
-        env["PYTHONPATH"] = str(checkout / "src")
+        extra = OLD_SITE if code == "old" else []
+        env["PYTHONPATH"] = os.pathsep.join([str(checkout / "src"), *extra])
     t0 = time.time()
     r = subprocess.run([sys.executable, __file__, "--child", *args], capture_output=True,
                        text=True, env=env, cwd=ROOT)
@@ -215,6 +219,10 @@ def main(argv=None) -> int:
     ap.add_argument("--child", nargs="+")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--old", type=Path, help="an older flexlink checkout to measure beside")
+    ap.add_argument("--old-site", type=Path, action="append", default=[],
+                    help="a folder of packages put on the old checkout's path (after its src):"
+                         " the dependency versions it pinned where they differ, e.g. from "
+                         "`pip install --target DIR ml_dtypes==0.7.0`")
     ap.add_argument("--sections", default="single,batch,sweep_cli,startup,rerun",
                     help="comma-separated: single, batch, sweep_cli, startup, rerun")
     ap.add_argument("--out", type=Path, default=HERE / "results" / "speed_vs_exudyn.json")
@@ -230,12 +238,14 @@ def main(argv=None) -> int:
         return 0
 
     codes = {"new": ROOT}
+    OLD_SITE[:] = [str(p.resolve()) for p in a.old_site]
     if a.old:
         codes["old"] = a.old.resolve()
     st0, t_start = _steal(), time.time()
     out = {"machine": {"cpus": os.cpu_count(), "cpu": _cpu_model(),
                        "python": platform.python_version(), "load_avg_start": os.getloadavg()},
-           "old_checkout": str(codes.get("old", "")), "rounds": a.rounds,
+           "old_checkout": str(codes.get("old", "")), "old_site": OLD_SITE,
+           "rounds": a.rounds,
            "single": {}, "batch": {}, "sweep_cli": {}, "startup": {}, "rerun": {}}
 
     def log(msg):

@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 from pydantic import BaseModel, ConfigDict
 
+from .arrays import namespace
 from .errors import Problem
 from .keys import key
 
@@ -33,7 +34,8 @@ class DriveLaw(BaseModel):
     """A prescribed joint motion θ(t). Subclasses give `law` (the model-file tag), their
     parameters as fields, `position(t)` and the range checks `problems(item)`."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True,
+                              defer_build=True)
     writable: ClassVar[bool] = True
 
     def position(self, t):
@@ -59,7 +61,7 @@ class DriveLaw(BaseModel):
             if callable(v) or isinstance(v, str):
                 static[k] = v
             else:
-                numbers[k] = jnp.asarray(v, dtype=float)
+                numbers[k] = namespace(v).asarray(v, dtype=float)   # NumPy unless traced
         return DriveFunction(type(self), tuple(sorted(static.items())), numbers)
 
 

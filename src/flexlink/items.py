@@ -19,6 +19,7 @@ Drive = Annotated[Union[ConstantSpeed, SpinUp, SmoothStep, Harmonic, Quintic, Sp
 class Item(BaseModel):
     """A named spec item (frozen, unknown fields refused)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True,
+                              defer_build=True)
     name: str = key(unit="", doc="the item's name, unique in the model; other items refer to "
                     "it by this name ('ground' is reserved for the fixed frame)")

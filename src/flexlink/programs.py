@@ -212,7 +212,7 @@ def _strong(x):
     """A weakly typed jax array as a strongly typed one of the same dtype; others unchanged."""
     if isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) and getattr(
             x, "weak_type", False):
-        return jax.numpy.asarray(x, dtype=x.dtype)
+        return jax.device_put(np.asarray(x))      # no compilation (jnp.asarray would)
     return x
 
 

@@ -26,13 +26,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..frames import planar, rotation
+from ..arrays import namespace
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
 
 # 4-point Gauss–Legendre on [0, 1]: exact for the degree-6 inertia integrands.
 _GX, _GW = np.polynomial.legendre.leggauss(4)
-GAUSS_XI = jnp.asarray((_GX + 1) / 2)
-GAUSS_W = jnp.asarray(_GW / 2)
+GAUSS_XI = jax.device_put((_GX + 1) / 2)        # device_put: no compilation at import
+GAUSS_W = jax.device_put(_GW / 2)
 
 
 class BeamElements2D(eqx.Module):
@@ -273,9 +274,16 @@ def beam_section_data(link, x_nodes, conn):
         link.EI / link.E if link.EI is not None and link.E is not None else None)
     fibre = link.fibre()
     n_e = conn.shape[0]
-    f = lambda v: jnp.full(n_e, jnp.nan if v is None else v, dtype=float)  # noqa: E731
+    values = (sec, area, inertia, fibre, link.rayleigh_alpha, link.rayleigh_beta,
+              getattr(link, "yield_strength", None))
+    xp = namespace(x_nodes, [v for v in values if not isinstance(v, dict)],
+                   list(sec.values()))            # NumPy unless a value is traced
+
+    def f(v):
+        return xp.full(n_e, np.nan if v is None else v, dtype=float)
+
     xa, xb = x_nodes[conn[:, 0]], x_nodes[conn[:, -1]]
-    return BeamElements2D(origin=xa, length=xb[:, 0] - xa[:, 0], angle=jnp.zeros(n_e),
+    return BeamElements2D(origin=xa, length=xb[:, 0] - xa[:, 0], angle=xp.zeros(n_e),
                           EA=f(sec["EA"]), EI=f(sec["EI"]), rhoA=f(sec["rhoA"]),
                           alpha_m=f(link.rayleigh_alpha), beta_k=f(link.rayleigh_beta),
                           A=f(area), I=f(inertia), c=f(fibre),

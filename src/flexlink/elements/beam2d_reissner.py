@@ -37,13 +37,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..frames import planar
+from ..arrays import namespace
 from .beam2d import ModerateRotationBeam
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
 
 _GX, _GW = np.polynomial.legendre.leggauss(2)
-GAUSS_XI = jnp.asarray((_GX + 1) / 2)
-GAUSS_W = jnp.asarray(_GW / 2)
+GAUSS_XI = jax.device_put((_GX + 1) / 2)        # device_put: no compilation at import
+GAUSS_W = jax.device_put(_GW / 2)
 
 
 class LargeRotationBeams(eqx.Module):
@@ -171,7 +172,7 @@ class ReissnerBeam(LinkFamily):
         b = ModerateRotationBeam().element_data(link, x_nodes, conn)
         n_e = conn.shape[0]
         if getattr(link, "GA", None) is not None:
-            ga = jnp.full(n_e, link.GA, dtype=float)
+            ga = namespace(b.EA, link.GA).full(n_e, link.GA, dtype=float)
         else:
             ga = b.EA * (5.0 / 6.0) / (2.0 * 1.3)       # k G A, k = 5/6, ν = 0.3
         rho_i = b.rhoA * b.EI / b.EA      # ρI = ρA r², r² = I/A = EI/EA (homogeneous section)

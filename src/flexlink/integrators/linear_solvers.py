@@ -12,7 +12,9 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from ..arrays import device_array
 from ..kane.equations import iteration_matrix
 from ..linalg import structured
 from ..model.model import Model
@@ -59,9 +61,10 @@ def solver_layout(model: Model, choice: str = "auto"):
 def empty_matrix(model: Model, lay) -> Matrix:
     """An invalid (h = 0) `Matrix` of the right shapes, the initial scan carry."""
     if lay is not None:
-        return Matrix(structured.empty_factor(lay), jnp.asarray(0.0), jnp.asarray(1.0))
+        return Matrix(structured.empty_factor(lay), device_array(0.0), device_array(1.0))
     nx = len(model.top.free) + model.top.n_constraints
-    return Matrix(DenseInverse(jnp.zeros((nx, nx))), jnp.asarray(0.0), jnp.asarray(1.0))
+    return Matrix(DenseInverse(device_array(np.zeros((nx, nx)))), device_array(0.0),
+                  device_array(1.0))
 
 
 def factor_matrix(model: Model, lay, q, qd, qdd, lam, t, cK, cC, cM):

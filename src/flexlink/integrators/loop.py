@@ -22,6 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..arrays import device_array
 from ..kane.constraints import joint_block_ratio
 from ..model.model import Model
 from ..programs import stored
@@ -55,8 +56,8 @@ def step_count(t0: float, t_end: float, dt: float, save_every: int = 1) -> int:
 
 def start_carry(model: Model, integ, st: State) -> Carry:
     """The carry at the start of a run (an invalid matrix: the first step factors)."""
-    return Carry(st, empty_matrix(model, integ.layout(model)), jnp.asarray(OK),
-                 jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0))
+    return Carry(st, empty_matrix(model, integ.layout(model)), device_array(OK),
+                 device_array(0.0), device_array(0.0), device_array(0))
 
 
 def advance_blocks(model: Model, integ, carry: Carry, h, n_active, n_blocks: int,
@@ -174,12 +175,12 @@ def run_steps(model: Model, integ, st0: State, *, dt: float, n_steps: int,
         carry = eqx.tree_at(lambda c: c.st, carry, st0)
     blocks = n_steps // save_every
     per_chunk = min(CHUNK_BLOCKS, max(1, -(-blocks // max(chunks, 1))))
-    h = jnp.asarray(dt, dtype=float)
+    h = device_array(dt, dtype=float)
     outs, done = [], 0
     while done < n_steps:
         nb = min(per_chunk, (n_steps - done) // save_every)
-        carry, out = run_chunk(model, integ, carry, h, jnp.asarray(nb * save_every),
-                               CHUNK_BLOCKS, jnp.asarray(save_every, dtype=jnp.int32),
+        carry, out = run_chunk(model, integ, carry, h, device_array(nb * save_every),
+                               CHUNK_BLOCKS, device_array(save_every, dtype=np.int32),
                                lock_check, batched)
         axis = 1 if batched else 0
         outs.append(tuple(np.take(np.asarray(o), np.arange(nb), axis=axis) for o in out))

@@ -4,32 +4,40 @@
 `Plan` of `flexlink.model.topology`. It is pure and traceable: the items' values may be jax
 tracers (parameter sweeps vmap it, sensitivities differentiate it; derived values such as
 A = πd²/4 or the node positions of a link whose length changes follow), and it is the only part
-of compiling that `flexlink.parameters` re-runs.
+of compiling that `flexlink.parameters` re-runs. Values that are plain numbers are packed with
+NumPy and moved to the device at the end (`flexlink.linalg.namespace`: eager jax operations
+would each compile a small program); as soon as a jax value is met, the packing is redone
+with jax.numpy.
 """
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ..elements.family import FAMILIES
 from ..elements.rigid import RigidBodies
 from ..forces import Bushing
-from ..frames import Frame, planar
+from ..frames import Frame
+from ..arrays import to_device
 from ..spec import JOINT_PARAMS, JointDrive, Mechanism
 from .model import Params, Topology
 from .topology import Place, Plan
 
 
-def _f(a):
-    """Float array of spec values (jnp: traced values flow through)."""
-    return jnp.asarray(a, dtype=float)
-
-
-def _stack_frames(frames: list[Frame], dim: int) -> Frame:
+def _stack_frames(xp, frames: list[Frame], dim: int) -> Frame:
     if not frames:
-        return Frame(jnp.zeros((0, dim, dim)), jnp.zeros((0, dim)),
-                     jnp.zeros(0) if dim == 2 else None)
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *frames)
+        return Frame(xp.zeros((0, dim, dim)), xp.zeros((0, dim)),
+                     xp.zeros(0) if dim == 2 else None)
+    return jax.tree_util.tree_map(lambda *xs: xp.stack(xs), *frames)
+
+
+def _planar(xp, x, y, angle) -> Frame:
+    """`flexlink.frames.planar` in the namespace xp."""
+    c, s = xp.cos(angle), xp.sin(angle)
+    return Frame(xp.stack([xp.stack([c, -s]), xp.stack([s, c])]),
+                 xp.stack([xp.asarray(x, dtype=float), xp.asarray(y, dtype=float)]),
+                 xp.asarray(angle, dtype=float))
 
 
 def _point(mech: Mechanism, body: str, at, place: Place):
@@ -42,12 +50,24 @@ def _point(mech: Mechanism, body: str, at, place: Place):
     return tuple(at)
 
 
-def _concat(datas):
-    return jax.tree_util.tree_map(lambda *xs: jnp.concatenate(xs), *datas)
-
-
 def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
     """The `Params` of `mech` for the topology `top` (module doc)."""
+    try:
+        return to_device(_pack(np, mech, top, plan))
+    except (jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError,
+            jax.errors.TracerBoolConversionError):
+        return _pack(jnp, mech, top, plan)       # some values are traced
+
+
+def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
+    """`pack` with the array namespace xp (numpy or jax.numpy)."""
+
+    def _f(a):
+        return xp.asarray(a, dtype=float)
+
+    def _concat(datas):
+        return jax.tree_util.tree_map(lambda *xs: xp.concatenate(xs), *datas)
+
     items = {it.name: it for it in mech.items}
     elements, node_pos = [], []
     for fi, ft in enumerate(top.families):
@@ -58,11 +78,11 @@ def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
                 continue
             lk = items[lt.name]
             xi, conn = fam.mesh(lt.n_elem)
-            x = jnp.stack([lk.length * _f(xi), jnp.zeros(xi.size)], axis=1)
+            x = xp.stack([lk.length * _f(xi), xp.zeros(xi.size)], axis=1)
             datas.append(fam.element_data(lk, x, conn))
             xs.append(x)
         elements.append(_concat(datas))
-        node_pos.append(jnp.concatenate(xs))
+        node_pos.append(xp.concatenate(xs))
     rigid = [items[n] for n in plan.rigid]
     inertia = _f([b.inertia for b in rigid])
     rb = RigidBodies(mass=_f([b.mass for b in rigid]),
@@ -83,8 +103,8 @@ def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
         else:
             px, py = _point(mech, j.parent, j.parent_at, pl)
             cx, cy = _point(mech, j.child, j.child_at, cl)
-            pframes.append(planar(px, py, j.parent_angle))
-            cframes.append(planar(cx, cy, 0.0))
+            pframes.append(_planar(xp, px, py, j.parent_angle))
+            cframes.append(_planar(xp, cx, cy, 0.0))
         prm = tuple(j.params())
         jparams.append(prm + (0.0,) * (JOINT_PARAMS - len(prm)))
         if getattr(j, "drive", None) is not None:
@@ -95,8 +115,8 @@ def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
         a, b = j.initial()
         q0.extend(a), qd0.extend(b)
     n_el = top.n_full - len(q0)
-    q0 = jnp.concatenate([_f(q0), jnp.zeros(n_el)])
-    qd0 = jnp.concatenate([_f(qd0), jnp.zeros(n_el)])
+    q0 = xp.concatenate([_f(q0), xp.zeros(n_el)])
+    qd0 = xp.concatenate([_f(qd0), xp.zeros(n_el)])
 
     jl = [items[n] for n in plan.joint_loads]
     pl = [items[n] for n, _ in plan.point_loads]
@@ -120,7 +140,8 @@ def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
         ctl_kp=_f([k for kp, _ in gains for k in kp]), ctl_kd=_f([k for _, kd in gains for k in kd]),
         ctl_targets=tuple(law.function() for x in ctl for law in x.targets),
         elements=tuple(elements), node_pos=tuple(node_pos), rigid=rb,
-        parent_frame=_stack_frames(pframes, top.dim), child_frame=_stack_frames(cframes, top.dim),
+        parent_frame=_stack_frames(xp, pframes, top.dim),
+        child_frame=_stack_frames(xp, cframes, top.dim),
         joint_param=_f(jparams).reshape(-1, JOINT_PARAMS),
         drives=tuple(drives[n].function() for n in plan.drives), gravity=_f(mech.gravity),
         q0=q0, qd0=qd0,
