@@ -86,8 +86,8 @@ def test_bad_requests():
 
 @pytest.mark.slow
 def test_iterative_and_direct_derivative_solvers_agree():
-    """GMRES preconditioned with the modified-Newton matrix (default) against the exact matrix
-    factored at every step: the same discrete derivatives to ~1e-9."""
+    """The iterative solves preconditioned with the modified-Newton matrix (default) against the
+    exact matrix factored at every step: the same discrete derivatives to ~1e-9."""
     m = spin_up_beam(elements=2)
     paths = ["beam.EI", "beam.mass_per_length", "hub.drive.final_speed"]
     resp = lambda s: s.node_displacement("beam", "tip")[-1, 1]   # noqa: E731
@@ -96,6 +96,26 @@ def test_iterative_and_direct_derivative_solvers_agree():
     assert a.value == pytest.approx(b.value, rel=1e-8)
     for p in paths:
         assert a.gradient[p] == pytest.approx(b.gradient[p], rel=1e-7), p
+
+
+@pytest.mark.slow
+def test_richardson_and_gmres_adjoint_solves_agree(monkeypatch):
+    """The adjoint solves by preconditioned Richardson iterations (default) and by GMRES alone
+    (what a step falls back to when Richardson stalls): the same derivatives, and both finite."""
+    import jax
+
+    from flexlink.integrators import adjoint
+
+    m = spin_up_beam(elements=2)
+    paths = ["beam.EI", "hub.drive.final_speed"]
+    resp = lambda s: s.node_displacement("beam", "tip")[-1, 1]   # noqa: E731
+    a = fl.sensitivity(m, paths, resp, t_end=1.0, dt=1e-2)
+    jax.clear_caches()
+    monkeypatch.setattr(adjoint, "RICHARDSON_MAX", 0)
+    b = fl.sensitivity(m, paths, resp, t_end=1.0, dt=1e-2)
+    for p in paths:
+        assert np.isfinite(a.gradient[p]) and a.gradient[p] != 0.0, p
+        assert a.gradient[p] == pytest.approx(b.gradient[p], rel=1e-8), p
 
 
 @pytest.mark.slow

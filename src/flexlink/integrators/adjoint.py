@@ -10,8 +10,11 @@ and sub-step retries); they differ only in what carries derivatives:
   dx = −S⁻¹ (∂F/∂p dp + ∂F/∂x_n dx_n) with S = ∂F/∂x at x* (the discrete adjoint, exact for
   the discrete solution to the Newton tolerance), through the sub-steps of the retry level
   that completed. Forward and reverse mode. S⁻¹ is applied by ``linear_solver``:
-  'krylov' — matrix-free (products with S by `jax.linearize` of F), GMRES preconditioned with
-  the factorization of the step's Newton matrix; 'direct' — the exact S factored at x*.
+  'krylov' — matrix-free (products with S by `jax.linearize` of F), preconditioned with the
+  factorization of the step's Newton matrix: Richardson iterations (one product and one
+  back-substitution each; the matrix contracted the step's Newton iterations, and contracts
+  these alike), GMRES from the last iterate where they stall; 'direct' — the exact S factored
+  at x*.
   Reverse mode recomputes each step's linearization in the backward pass (`jax.checkpoint`),
   keeping only x*, the retry level and the Newton matrix per step.
 """
@@ -30,6 +33,7 @@ from .linear_solvers import Matrix, solve_matrix, solve_transposed
 from .step import step_with_retry
 
 LINEAR_SOLVERS = ("krylov", "direct")
+RICHARDSON_MAX = 12   # preconditioned Richardson iterations before GMRES takes over
 
 
 class NoAdjoint(eqx.Module):
@@ -91,10 +95,16 @@ def _chain(adj: ImplicitAdjoint, model, integ, st, h, level, xs, mat, code):
         return integ.step_equations(model, s, hs).finish(x)
 
     def sub(i, s):   # one traced copy of the sub-step (compile time), skipped past level's n
-        return jax.lax.cond((i < n) & (code == OK), lambda s: one(model, s, xs[i]),
-                            lambda s: s, s)
+        return jax.lax.cond(i < n, lambda s: one(model, s, xs[i]), lambda s: s, s)
 
-    return jax.lax.fori_loop(0, xs.shape[0], sub, st)
+    def retried(s):  # the sub-steps after the first, only when the step was retried
+        return jax.lax.fori_loop(1, xs.shape[0], sub, s)
+
+    # the first (sub-)step, then the others under one conditional: a step that was not retried
+    # (nearly all) costs one sub-step and one branch in both passes, not 2^max_halvings
+    ok = code == OK
+    s = jax.lax.cond(ok, lambda s: one(model, s, xs[0]), lambda s: s, st)
+    return jax.lax.cond(ok & (n > 1), retried, lambda s: s, s)
 
 
 @functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1))
@@ -135,11 +145,33 @@ def _solve(adj: ImplicitAdjoint, eq, lay, x_star, mat: Matrix, b):
         def solve(mv, rhs):
             def pre(r):
                 return (solve_transposed if trans else solve_matrix)(lay, mat.fac, r)
-            y, _ = gmres(mv, rhs, x0=pre(rhs), M=pre, tol=adj.tol, atol=0.0,
-                         restart=min(n, 30), maxiter=max(2, -(-n // 30) + 1),
-                         solve_method="incremental")
-            err = jnp.linalg.norm(pre(rhs - mv(y)))
-            return jnp.where(err <= adj.check * jnp.linalg.norm(y) + 1e-300, y, jnp.nan)
+
+            # preconditioned Richardson, y ← y + P⁻¹(b − S y): P is the Newton matrix the step
+            # converged with, whose iterations contracted by θ ≤ `contraction`, the rate here
+            # too, at one product and one back-substitution per iteration. It stops at the
+            # first y whose preconditioned residual |P⁻¹(b − S y)| is ≤ tol |y| (measured, so
+            # that y needs no check); else GMRES goes on from the last iterate, and its result
+            # is checked
+            def r_cond(c):
+                return (c[2] > adj.tol) & (c[3] < RICHARDSON_MAX)
+
+            def r_body(c):
+                y, _, _, k = c
+                d = pre(rhs - mv(y))
+                return y + d, y, jnp.linalg.norm(d) / (jnp.linalg.norm(y) + 1e-300), k + 1
+
+            y0 = pre(rhs)
+            y, y_tested, e, _ = jax.lax.while_loop(r_cond, r_body,
+                                                   (y0, y0, jnp.asarray(jnp.inf), 0))
+
+            def by_gmres(y):
+                y, _ = gmres(mv, rhs, x0=y, M=pre, tol=adj.tol, atol=0.0,
+                             restart=min(n, 30), maxiter=max(2, -(-n // 30) + 1),
+                             solve_method="incremental")
+                err = jnp.linalg.norm(pre(rhs - mv(y)))
+                return jnp.where(err <= adj.check * jnp.linalg.norm(y) + 1e-300, y, jnp.nan)
+
+            return jax.lax.cond(e <= adj.tol, lambda _: y_tested, by_gmres, y)
         return solve
 
     return jax.lax.custom_linear_solve(matvec, b, krylov(False), krylov(True))
