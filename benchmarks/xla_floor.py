@@ -7,9 +7,11 @@ A Newton iteration of a small model is a chain of a hundred or so tiny operation
 runs each fusion (and each library call) of the compiled program as its own kernel call, so
 below some size an iteration costs (number of fusions) × (cost of one kernel call), whatever the
 arithmetic. This measures that cost in the setting of flexlink's time loop: a `fori_loop` whose
-body is a chain of k dependent reductions of an (8, 4) array (each reduction its own fusion,
-checked in the optimized HLO), for k = 0, 8, 16, ..., 64; the slope of µs per iteration over k
-is the cost of one fusion, the intercept the cost of a loop iteration. With the fusion counts
+body is a chain of k dependent reductions of an (8, 4) array (each reduction materialized
+behind an optimization barrier: its own fusion, counted in the optimized HLO), for k = 0, 8,
+16, ..., 64: µs per iteration over the number of fusions is the cost of one fusion (it grows
+with the count: about 0.05 µs at 8 fusions, 0.25 µs at 60); a least-squares slope is recorded
+too. With the fusion counts
 of the slider-crank's compiled step (`iteration_breakdown.py`) it gives the floor of one
 iteration of the present kernels, to compare with Exudyn's µs per iteration.
 """
@@ -44,8 +46,10 @@ def main(argv=None) -> int:
     for k in range(0, 72, 8):
         def body(i, x, k=k):
             for j in range(k):
-                # a reduction feeding the next op: one fusion each (XLA cannot fuse across it)
-                x = x + 1e-9 * jnp.sum(x * (1.0 + 0.01 * j), axis=1, keepdims=True)
+                # a reduction feeding the next op, materialized (the barrier keeps XLA from
+                # fusing the chain into its consumers and recomputing it): one fusion each
+                x = jax.lax.optimization_barrier(
+                    x + 1e-9 * jnp.sum(x * (1.0 + 0.01 * j), axis=1, keepdims=True))
             return x * (1.0 - 1e-12)
 
         @jax.jit
@@ -61,8 +65,10 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             prog(x0).block_until_ready()
             ts.append((time.perf_counter() - t0) / a.n * 1e6)
+        med = statistics.median(ts)
         rows.append({"reductions": k, "fusions_in_program": fusions,
-                     "us_per_iteration": statistics.median(ts), "us_all": ts})
+                     "us_per_iteration": med, "us_per_fusion": med / max(fusions, 1),
+                     "us_all": ts})
         print(f"k = {k:3d}: {fusions:3d} fusions, {rows[-1]['us_per_iteration']:.3f} µs/iteration",
               flush=True)
         del loop_body
@@ -71,9 +77,11 @@ def main(argv=None) -> int:
     slope, intercept = np.polyfit(ks, us, 1)
     out = {"machine": {"cpus": os.cpu_count(), "load_avg": os.getloadavg(),
                        "jax": jax.__version__},
-           "us_per_fusion": float(slope), "us_per_loop_iteration": float(intercept),
+           "us_per_fusion_slope": float(slope), "us_per_loop_iteration_intercept": float(intercept),
+           "us_per_fusion_at_most_fusions": rows[-1]["us_per_fusion"],
            "rows": rows}
-    print(f"one fusion: {slope:.3f} µs; one loop iteration: {intercept:.3f} µs")
+    print(f"one fusion: {rows[-1]['us_per_fusion']:.3f} µs at {rows[-1]['fusions_in_program']} "
+          f"fusions (slope {slope:.3f} µs)")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps(out, indent=2) + "\n")
