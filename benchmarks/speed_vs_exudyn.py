@@ -312,7 +312,9 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             for r in range(a.rounds + 1):          # the first round warms the caches
                 for code, path in codes.items():
-                    env = dict(os.environ, PYTHONPATH=str(path / "src"))
+                    extra = OLD_SITE if code == "old" else []
+                    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(path / "src"),
+                                                                        *extra]))
                     cmd = [sys.executable, "-m", "flexlink.cli", "sweep", str(ROOT / c["file"]),
                            "--values", f"{c['param']}={vals}", "--t-end", str(c["t_end"]),
                            "--workers", "2", "-o", str(Path(tmp) / f"{code}.nc"), "--quiet"]
