@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     from flexlink.integrators.step import step_with_retry
     from flexlink.kane.equations import iteration_matrix
     from flexlink.library import slider_crank
+    from flexlink.runtime import write_atomic
 
     model, dt = slider_crank(elements=8).compile(), 1e-5
     sol = fl.simulate(model, 200 * dt, dt, save_every=200)
@@ -113,9 +114,7 @@ def main(argv=None) -> int:
                        "jax": jax.__version__},
            "parts": rows}
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2) + "\n")
-    tmp.replace(a.out)
+    write_atomic(a.out, (json.dumps(out, indent=2) + "\n").encode())
     print(f"wrote {a.out}")
     return 0
 

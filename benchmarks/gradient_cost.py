@@ -145,9 +145,9 @@ def main(argv=None) -> int:
         out["cases"][name] = rec
     out["machine"]["load_avg_end"] = os.getloadavg()
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2) + "\n")
-    tmp.replace(a.out)
+    from flexlink.runtime import write_atomic
+
+    write_atomic(a.out, (json.dumps(out, indent=2) + "\n").encode())
     print(f"wrote {a.out}")
     return 0
 

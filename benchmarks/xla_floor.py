@@ -40,6 +40,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     import flexlink  # noqa: F401  (x64, as flexlink runs)
+    from flexlink.runtime import write_atomic
 
     x0 = jnp.asarray(np.linspace(0.1, 0.9, 32).reshape(8, 4))
     rows = []
@@ -83,9 +84,7 @@ def main(argv=None) -> int:
     print(f"one fusion: {rows[-1]['us_per_fusion']:.3f} µs at {rows[-1]['fusions_in_program']} "
           f"fusions (slope {slope:.3f} µs)")
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2) + "\n")
-    tmp.replace(a.out)
+    write_atomic(a.out, (json.dumps(out, indent=2) + "\n").encode())
     print(f"wrote {a.out}")
     return 0
 

@@ -36,6 +36,11 @@ def to_device(tree):
         lambda x: jax.device_put(x) if isinstance(x, np.ndarray) else x, tree)
 
 
+def asarray(x, dtype=None):
+    """`jnp.asarray(x, dtype)`, without a compilation when x is a plain value (`device_array`)."""
+    return jnp.asarray(x, dtype=dtype) if is_jax(x) else device_array(x, dtype)
+
+
 def device_array(x, dtype=None):
     """`jnp.asarray(x, dtype)` for a plain (non-jax) value x without a compilation: NumPy, then
     `jax.device_put` (a strongly typed array: x64 dtypes as NumPy gives them)."""

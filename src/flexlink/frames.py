@@ -15,6 +15,8 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 
+from .arrays import namespace
+
 
 class Frame(NamedTuple):
     """A rigid transform: rotation R (…, d, d), origin p (…, d); angle (…,) the accumulated
@@ -26,16 +28,20 @@ class Frame(NamedTuple):
 
 
 def rotation(alpha):
-    """2×2 rotation matrix A(α) of the plane."""
-    c, s = jnp.cos(alpha), jnp.sin(alpha)
-    return jnp.array([[c, -s], [s, c]])
+    """2×2 rotation matrix A(α) of the plane (NumPy when α is a plain number: no compilation
+    outside a trace, `flexlink.arrays`)."""
+    xp = namespace(alpha)
+    c, s = xp.cos(alpha), xp.sin(alpha)
+    return xp.stack([xp.stack([c, -s]), xp.stack([s, c])])
 
 
 def planar(x, y, angle) -> Frame:
-    """The planar frame with origin (x, y) [m] rotated by `angle` [rad]."""
-    return Frame(rotation(angle), jnp.stack([jnp.asarray(x, dtype=float),
-                                             jnp.asarray(y, dtype=float)]),
-                 jnp.asarray(angle, dtype=float))
+    """The planar frame with origin (x, y) [m] rotated by `angle` [rad] (NumPy arrays when all
+    three are plain numbers)."""
+    xp = namespace(x, y, angle)
+    return Frame(rotation(angle), xp.stack([xp.asarray(x, dtype=float),
+                                            xp.asarray(y, dtype=float)]),
+                 xp.asarray(angle, dtype=float))
 
 
 def identity(dim: int = 2) -> Frame:

@@ -7,7 +7,7 @@ from typing import Callable
 import jax.numpy as jnp
 import numpy as np
 
-from ..arrays import device_array, is_jax
+from ..arrays import asarray
 from ..errors import ModelError, Problem, Remedy, SimulationError
 from ..integrators.adjoint import NoAdjoint
 from ..integrators.codes import LOCKED, NON_FINITE, OK, Code
@@ -145,8 +145,7 @@ def simulate(model: Model, t_end: float, dt: float, *, integrator: GeneralizedAl
     qd0 = model.p.qd0 if qd0 is None else jnp.asarray(qd0, dtype=float)
     model, q0, qd0 = start_model(model, t0, q0, qd0, assemble=assemble,
                                  allow_redundant=allow_redundant, initial=initial)
-    t0_ = jnp.asarray(t0, dtype=float) if is_jax(t0) else device_array(t0, dtype=float)
-    st = initial_state_of(model, integ, t0_, q0, qd0)
+    st = initial_state_of(model, integ, asarray(t0, dtype=float), q0, qd0)
     lock_check = model.top.n_constraints > 0 and not allow_redundant
     run = run_steps(model, integ, st, dt=dt, n_steps=n_steps, save_every=save_every,
                     lock_check=lock_check, chunks=chunks, progress=progress)

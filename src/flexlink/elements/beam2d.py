@@ -25,8 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..frames import planar, rotation
 from ..arrays import namespace
+from ..frames import planar, rotation
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
 
@@ -274,10 +274,8 @@ def beam_section_data(link, x_nodes, conn):
         link.EI / link.E if link.EI is not None and link.E is not None else None)
     fibre = link.fibre()
     n_e = conn.shape[0]
-    values = (sec, area, inertia, fibre, link.rayleigh_alpha, link.rayleigh_beta,
-              getattr(link, "yield_strength", None))
-    xp = namespace(x_nodes, [v for v in values if not isinstance(v, dict)],
-                   list(sec.values()))            # NumPy unless a value is traced
+    xp = namespace(x_nodes, list(sec.values()), area, inertia, fibre, link.rayleigh_alpha,
+                   link.rayleigh_beta, getattr(link, "yield_strength", None))  # NumPy unless traced
 
     def f(v):
         return xp.full(n_e, np.nan if v is None else v, dtype=float)

@@ -36,8 +36,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..frames import planar
 from ..arrays import namespace
+from ..frames import planar
 from .beam2d import ModerateRotationBeam
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)

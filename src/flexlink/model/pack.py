@@ -5,7 +5,7 @@
 tracers (parameter sweeps vmap it, sensitivities differentiate it; derived values such as
 A = πd²/4 or the node positions of a link whose length changes follow), and it is the only part
 of compiling that `flexlink.parameters` re-runs. Values that are plain numbers are packed with
-NumPy and moved to the device at the end (`flexlink.linalg.namespace`: eager jax operations
+NumPy and moved to the device at the end (`flexlink.arrays`: eager jax operations
 would each compile a small program); as soon as a jax value is met, the packing is redone
 with jax.numpy.
 """
@@ -15,11 +15,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..arrays import to_device
 from ..elements.family import FAMILIES
 from ..elements.rigid import RigidBodies
 from ..forces import Bushing
-from ..frames import Frame
-from ..arrays import to_device
+from ..frames import Frame, planar
 from ..spec import JOINT_PARAMS, JointDrive, Mechanism
 from .model import Params, Topology
 from .topology import Place, Plan
@@ -30,14 +30,6 @@ def _stack_frames(xp, frames: list[Frame], dim: int) -> Frame:
         return Frame(xp.zeros((0, dim, dim)), xp.zeros((0, dim)),
                      xp.zeros(0) if dim == 2 else None)
     return jax.tree_util.tree_map(lambda *xs: xp.stack(xs), *frames)
-
-
-def _planar(xp, x, y, angle) -> Frame:
-    """`flexlink.frames.planar` in the namespace xp."""
-    c, s = xp.cos(angle), xp.sin(angle)
-    return Frame(xp.stack([xp.stack([c, -s]), xp.stack([s, c])]),
-                 xp.stack([xp.asarray(x, dtype=float), xp.asarray(y, dtype=float)]),
-                 xp.asarray(angle, dtype=float))
 
 
 def _point(mech: Mechanism, body: str, at, place: Place):
@@ -103,8 +95,8 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
         else:
             px, py = _point(mech, j.parent, j.parent_at, pl)
             cx, cy = _point(mech, j.child, j.child_at, cl)
-            pframes.append(_planar(xp, px, py, j.parent_angle))
-            cframes.append(_planar(xp, cx, cy, 0.0))
+            pframes.append(planar(px, py, j.parent_angle))
+            cframes.append(planar(cx, cy, 0.0))
         prm = tuple(j.params())
         jparams.append(prm + (0.0,) * (JOINT_PARAMS - len(prm)))
         if getattr(j, "drive", None) is not None:
