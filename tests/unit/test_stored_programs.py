@@ -120,11 +120,12 @@ def test_warm_cli_run_loads_stored_programs_and_gives_the_same_results(tmp_path)
         r = subprocess.run([sys.executable, "-c", script, str(tmp_path / f"r{k}.nc")],
                            capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)
         assert r.returncode == 0, r.stderr[-2000:]
-        outs.append(next(line for line in r.stdout.splitlines() if line.startswith("TRACED")))
+        line = next(line for line in r.stdout.splitlines() if line.startswith("TRACED "))
+        outs.append(line.removeprefix("TRACED ").split(","))
     for name in ("run_chunk", "initial", "element_matrices"):
-        assert name in outs[0].split(","), outs[0]   # exported on the cold run
+        assert name in outs[0], outs[0]   # exported on the cold run
     for name in ("run_chunk", "initial", "element_matrices", "_element_matrix_program"):
-        assert name not in outs[1].split(","), outs[1]
+        assert name not in outs[1], outs[1]
     import xarray as xr
     with xr.open_dataset(tmp_path / "r0.nc") as a, xr.open_dataset(tmp_path / "r1.nc") as b:
         np.testing.assert_array_equal(a["q"].values, b["q"].values)
