@@ -225,7 +225,8 @@ def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
                                                 "(NetCDF-4, variant × time; default "
                                                 "<model>_sweep.nc), written atomically"),
           batch_size: int = typer.Option(64, "--batch-size", help="variants per chunk: one "
-                                         "vmapped batch, one Dask task"),
+                                         "vmapped batch, one Dask task (on workers, a "
+                                         "smaller sweep is cut into one chunk per worker)"),
           t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
                                                 "of the transient analysis (seconds)"),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",

@@ -6,7 +6,8 @@
     ds = sweep_file(path, params, scheduler="tcp://10.0.0.5:8786")  # an existing cluster
 
 The variants (every combination of the value lists, or the i-th values together with
-grid='zip') are numbered 0..n−1 and cut into chunks of `batch_size` variants. Each chunk is one
+grid='zip') are numbered 0..n−1 and cut into chunks of `batch_size` variants (on workers,
+a sweep with fewer chunks than workers into one chunk per worker). Each chunk is one
 task: it reads the model (the file's text travels with the task, so remote workers need no
 shared disk), builds its variants with `flexlink.parameters.with_parameters` and runs them with
 `flexlink.sweep` (one vmapped batch), and returns numpy arrays tagged with the variant indices.
@@ -193,14 +194,27 @@ def plan_sweep(path, params: Mapping[str, Sequence[float]], *, grid: str = "prod
                                   "give every parameter at least one value")])
     # every variant's values checked and its model built here, before anything runs
     models = build_variants(mech, vs, settings["formulation"])[1]
-    n_var = len(vs)
-    names = list(params)
-    chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]
     return SweepPlan(text=text, label=label, analysis=akey, settings=settings, grid=grid,
-                     names=names, variants=vs, models=models, batch_size=batch_size,
-                     pad=batch_shape(n_var, batch_size), chunks=chunks,
-                     chunk_values=[{n: [vs[k][n] for k in idx] for n in names}
-                                   for idx in chunks])
+                     names=list(params), variants=vs, models=models,
+                     **_chunking(vs, list(params), batch_size))
+
+
+def _chunking(vs: list, names: list, batch_size: int) -> dict:
+    n_var = len(vs)
+    chunks = [list(range(i, min(i + batch_size, n_var))) for i in range(0, n_var, batch_size)]
+    return {"batch_size": batch_size, "pad": batch_shape(n_var, batch_size), "chunks": chunks,
+            "chunk_values": [{n: [vs[k][n] for k in idx] for n in names} for idx in chunks]}
+
+
+def spread_over(plan: SweepPlan, n_workers: int) -> SweepPlan:
+    """`plan` cut into one chunk per worker when it has fewer chunks than `n_workers` workers
+    (a sweep of fewer than n_workers × batch_size variants would leave workers idle): chunks
+    of ceil(n_variants / n_workers) variants. Otherwise `plan` itself. Returns a `SweepPlan`."""
+    n_var = plan.n_variants
+    if n_workers <= 1 or n_var < 2 or len(plan.chunks) >= n_workers:
+        return plan
+    size = -(-n_var // min(n_workers, n_var))
+    return SweepPlan(**{**plan.__dict__, **_chunking(plan.variants, plan.names, size)})
 
 
 def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
@@ -219,7 +233,8 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
         scheduler: address of a Dask scheduler ("tcp://HOST:PORT") to run the chunks on;
         workers: or the number of worker processes of an embedded LocalCluster on loopback;
         client: or an existing `distributed.Client`. None of them: in-process, chunk by chunk.
-        batch_size: variants per chunk (one task, one vmapped batch).
+        batch_size: variants per chunk (one task, one vmapped batch); on workers, a sweep
+            with fewer chunks than workers is cut into one chunk per worker.
         outputs: write every named output of a run file per variant (the schema of
             `flexlink run`'s files plus the `variant` dimension, `flexlink.results.
             sweep_dataset`; made on the workers); False: the states q, q̇, λ only.
@@ -248,13 +263,13 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
     text, label, settings, vs, models = (plan.text, plan.label, plan.settings, plan.variants,
                                          plan.models)
     settings = dict(settings, outputs=bool(outputs))
-    chunks, chunk_vals, pad, names = plan.chunks, plan.chunk_values, plan.pad, plan.names
-    n_var = len(vs)
+    names, n_var = plan.names, len(vs)
     results: list[dict] = []
     failed: dict[int, str] = {}
     pids: dict[int, int] = {}
     done = 0
     if scheduler is None and workers is None and client is None:
+        chunks, chunk_vals, pad = plan.chunks, plan.chunk_values, plan.pad
         for c, idx in enumerate(chunks):
             r = run_chunk(text, label, idx, chunk_vals[c], settings, pad)
             results.append(r)
@@ -283,6 +298,9 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                 cl = own_client
             else:
                 cl = client
+            plan = spread_over(plan, workers if workers is not None
+                               else len(cl.scheduler_info().get("workers", {})))
+            chunks, chunk_vals, pad = plan.chunks, plan.chunk_values, plan.pad
             tag = f"{os.getpid()}-{time.monotonic_ns()}"
             futs, flist = {}, []
             for c, idx in enumerate(chunks):
@@ -353,7 +371,8 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                      {"long_name": "failure message (empty: completed)"})
     wall = time.perf_counter() - t_start
     ds.attrs.update({"model_file": str(label), "analysis": plan.analysis,
-                     "t_end": settings["t_end"], "grid": plan.grid, "batch_size": plan.batch_size, "n_chunks": len(chunks),
+                     "t_end": settings["t_end"], "grid": plan.grid, "batch_size": plan.batch_size,
+                     "n_chunks": len(chunks),
                      "formulation": settings["formulation"],
                      "initial": settings.get("initial", "undeformed")})
     if stats is not None:

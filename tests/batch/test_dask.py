@@ -145,6 +145,34 @@ def test_failed_task_gets_a_code_others_written(monkeypatch, reference):
     assert "6: the task running this variant failed" in ds["code"].attrs["flag_meanings"]
 
 
+def test_a_sweep_smaller_than_the_workers_batches_is_spread_over_them():
+    """Fewer chunks than workers: one chunk per worker (ceil(n / workers) variants, the
+    variant order kept); a plan with enough chunks is left as it is."""
+    from flexlink.distributed import plan_sweep, spread_over
+
+    plan = plan_sweep(SPIN, {"beam.EI": np.linspace(1e4, 2e4, 5)}, t_end=T_END)
+    assert plan.chunks == [[0, 1, 2, 3, 4]] and plan.pad == 8
+    two = spread_over(plan, 2)
+    assert two.chunks == [[0, 1, 2], [3, 4]] and two.batch_size == 3 and two.pad == 3
+    assert two.chunk_values[1]["beam.EI"] == [plan.variants[3]["beam.EI"],
+                                              plan.variants[4]["beam.EI"]]
+    assert spread_over(plan, 9).chunks == [[k] for k in range(5)]
+    assert spread_over(plan, 1) is plan and spread_over(two, 2) is two
+
+
+@pytest.mark.slow
+def test_a_small_sweep_runs_on_every_worker_and_equals_in_process(reference):
+    """4 variants with the default batch size on 2 workers: 2 chunks of 2, same results."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as lc, Client(lc) as client:
+        st = {}
+        ds = sweep_file(SPIN, {"beam.EI": EI}, t_end=T_END, client=client, stats=st)
+    assert st["n_chunks"] == 2 and ds.attrs["batch_size"] == 2
+    _same(ds, reference(EI, T_END))
+
+
 # --- a real cluster on loopback ------------------------------------------------------------
 @pytest.fixture(scope="module")
 def cluster():
