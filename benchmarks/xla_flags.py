@@ -1,22 +1,25 @@
-"""XLA's CPU settings measured on flexlink's programs: which YNNPACK fusions to allow.
+"""XLA's CPU settings measured on flexlink's programs: where to allow YNNPACK fusions.
 
-Usage: python3 benchmarks/xla_flags.py [--rounds 3] [--settings off,xla,dot,reduce,eltwise]
+Usage: python3 benchmarks/xla_flags.py [--rounds 3] [--settings flexlink,xla,off_everywhere]
 Writes benchmarks/results/xla_flags.json.
 
-jaxlib 0.9/0.10 can hand parts of a compiled program to YNNPACK (`--xla_cpu_experimental_
-ynn_fusion_type`). flexlink turns that off at import (`flexlink._xla_cpu_flags`); this
-benchmark is the measurement behind that choice. Each setting runs in its own child process
-(the flag is read when jax creates its CPU backend), one child per setting per round, the
-settings interleaved within each round; a child measures
+jaxlib 0.9/0.10 can hand parts of a compiled program to YNNPACK (the XLA option
+`xla_cpu_experimental_ynn_fusion_type`). flexlink compiles its vmapped batch programs with it
+off and every other program with XLA's defaults (`flexlink.programs.batch_options`); this
+benchmark is the measurement behind that choice. Each setting runs in its own child process,
+one child per setting per round, the settings interleaved within each round; a child measures
 
 * single runs: µs per step of the flexible slider-crank and the spin-up beam
   (`flexlink.benchmarks.runner.run_case`, median of 3 runs);
 * batches: variant-steps/s of one in-process vmapped sweep of 16 slider-crank variants and of
-  64 spin-up variants (the cases of `speed_vs_exudyn.py`, median of 3 warm sweeps).
+  64 spin-up variants (the cases of `speed_vs_exudyn.py`, median of 3 warm sweeps);
+* a reverse gradient: the spin-up beam's peak tip deflection over 4 s (dt 1e-3 s) with
+  respect to EI, the mass per length and the final hub speed (median of 3 after the first).
 
-Settings: off = flexlink's default (no YNNPACK fusion); xla = XLA's own default
-(FLEXLINK_XLA_FLAGS=xla); dot, reduce, eltwise = only that fusion type. The first round warms
-the compilation cache and is not counted; figures are medians over the counted rounds.
+Settings: flexlink = its default (YNNPACK fusions off in the batch programs only); xla =
+XLA's defaults everywhere (FLEXLINK_XLA_FLAGS=xla); off_everywhere = YNNPACK fusions off in
+every program (XLA_FLAGS). The first round warms the compilation cache and is not counted;
+figures are medians over the counted rounds.
 """
 from __future__ import annotations
 
@@ -32,11 +35,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 SETTINGS = {
-    "off": {},
+    "flexlink": {},
     "xla": {"FLEXLINK_XLA_FLAGS": "xla"},
-    "dot": {"XLA_FLAGS": "--xla_cpu_experimental_ynn_fusion_type=dot"},
-    "reduce": {"XLA_FLAGS": "--xla_cpu_experimental_ynn_fusion_type=reduce"},
-    "eltwise": {"XLA_FLAGS": "--xla_cpu_experimental_ynn_fusion_type=eltwise"},
+    "off_everywhere": {"XLA_FLAGS": "--xla_cpu_experimental_ynn_fusion_type="},
 }
 
 
@@ -69,6 +70,23 @@ def _child() -> dict:
         assert np.all(r.code == 0), r.message
         steps = c["n"] * round(c["t_end"] / c["dt"])
         rec[f"batch_{name}_variant_steps_per_s"] = steps / statistics.median(walls)
+    import flexlink as fl
+    from flexlink.library import spin_up_beam
+
+    mech = spin_up_beam(elements=8)
+
+    def gradient():
+        return fl.sensitivity(mech, ["beam.EI", "beam.mass_per_length",
+                                     "hub.drive.final_speed"],
+                              lambda s: s.peak(s.node_displacement("beam", "tip")[:, 1]),
+                              t_end=4.0, dt=1e-3, mode="reverse")
+    gradient()
+    walls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        gradient()
+        walls.append(time.perf_counter() - t0)
+    rec["reverse_gradient_spin_up_4s_s"] = statistics.median(walls)
     return rec
 
 
@@ -116,13 +134,13 @@ def main(argv=None) -> int:
                               **{k: {"samples": [x[k] for x in recs],
                                      "median": statistics.median(x[k] for x in recs)}
                                  for k in keys}}
-    if "off" in samples and "xla" in samples:
+    if "xla" in samples:       # > 1: more variant-steps/s, or more time per step / gradient
         base = out["settings"]["xla"]
-        out["off_over_xla_default"] = {
-            k: (out["settings"]["off"][k]["median"] / base[k]["median"]) for k in base
-            if k != "XLA_FLAGS"}
+        out["ratio_to_xla_defaults"] = {
+            n: {k: out["settings"][n][k]["median"] / base[k]["median"] for k in base
+                if k != "XLA_FLAGS"} for n in samples if n != "xla"}
     write_atomic(a.out, (json.dumps(out, indent=2) + "\n").encode())
-    print(json.dumps(out.get("off_over_xla_default", out["settings"]), indent=2))
+    print(json.dumps(out.get("ratio_to_xla_defaults", out["settings"]), indent=2))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
 

@@ -4,37 +4,7 @@ Public API::
 
     from flexlink import Mechanism, RigidBody, ElasticLink, RevoluteJoint, simulate
 """
-
-
-def _xla_cpu_flags():
-    """XLA's CPU settings for flexlink's programs, measured rather than assumed
-    (`benchmarks/xla_flags.py`): YNNPACK fusions off. jaxlib 0.10 hands the small batched
-    products and reductions of a vmapped time step to YNNPACK, which costs 2-3x in
-    variant-steps/s on the benchmark batches and nothing in single runs.
-
-    Set in XLA_FLAGS before jax creates its CPU backend (so also in spawned Dask workers),
-    only for the jaxlib versions known to have the flag (XLA aborts on an unknown one), and
-    never over a user's own ``--xla_cpu_experimental_ynn_fusion_type``;
-    ``FLEXLINK_XLA_FLAGS=xla`` keeps XLA's defaults."""
-    import os
-    from importlib import metadata
-
-    flags = os.environ.get("XLA_FLAGS", "")
-    if ("xla_cpu_experimental_ynn_fusion_type" in flags
-            or os.environ.get("FLEXLINK_XLA_FLAGS", "").lower() == "xla"):
-        return
-    try:
-        version = tuple(int(x) for x in metadata.version("jaxlib").split(".")[:2])
-    except (metadata.PackageNotFoundError, ValueError):
-        return
-    if YNN_FLAG_VERSIONS[0] <= version < YNN_FLAG_VERSIONS[1]:
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_experimental_ynn_fusion_type=".strip()
-
-
-YNN_FLAG_VERSIONS = ((0, 9), (0, 11))   # jaxlib [from, to) with the flag (0.8.0 has none)
-_xla_cpu_flags()
-
-import jax  # noqa: E402  (after the XLA flags)
+import jax
 
 jax.config.update("jax_enable_x64", True)
 

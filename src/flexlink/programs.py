@@ -29,6 +29,16 @@ stored and called for blocks of `STATE_BLOCK` states (the last block padded with
 state, the padding dropped from the outputs), so one program serves every run length and
 save interval, instead of one per number of saved states.
 
+**Compile options.** ``stored(name, options=f)``: f(the bound arguments) gives XLA compile
+options for that call's program (or None). The vmapped batch programs (the step chunk and the
+initial state of a sweep) use `batch_options`: YNNPACK fusions off. jaxlib 0.10 hands the
+small batched products and reductions of a vmapped step to YNNPACK, which made the benchmark
+batches 2–3× slower, while the unbatched programs (single runs and their reverse gradients, up
+to 20 % faster with them) keep XLA's defaults (`benchmarks/xla_flags.py`). A jaxlib without the
+option compiles without it; ``FLEXLINK_XLA_FLAGS=xla`` or the user's own
+``--xla_cpu_experimental_ynn_fusion_type`` in XLA_FLAGS keeps XLA's defaults everywhere. A
+program that is not stored (the plain `eqx.filter_jit`) is compiled with XLA's defaults.
+
 Writes are atomic (temporary file + rename), so a killed process or two processes at once
 never leave a half-written program. A program file that cannot be read is ignored and
 rewritten.
@@ -65,6 +75,19 @@ _FILE_HASHES: dict = {}      # (path, mtime, size) → sha256 of a foreign modul
 _OWN = __name__.rsplit(".", 1)[0]
 _SAFE_MODULES = ("builtins", "numpy", "jax", "jaxlib", "equinox", "pydantic", "typing",
                  "collections", "dataclasses", "enum", "functools")
+
+
+YNN_OFF = {"xla_cpu_experimental_ynn_fusion_type": ""}
+
+
+def batch_options(arguments: dict | None = None) -> dict | None:
+    """XLA compile options of a vmapped batch program (module doc): YNNPACK fusions off,
+    unless FLEXLINK_XLA_FLAGS=xla or XLA_FLAGS sets that option itself. Takes the program's
+    bound arguments (unused: every call of a batch program gets them); returns a dict or None."""
+    if (os.environ.get("FLEXLINK_XLA_FLAGS", "").lower() == "xla"
+            or "xla_cpu_experimental_ynn_fusion_type" in os.environ.get("XLA_FLAGS", "")):
+        return None
+    return dict(YNN_OFF)
 
 
 def program_dir() -> Path | None:
@@ -229,23 +252,34 @@ class _Compiled:
     whether the arrays are fresh or a previous call's (device-committed) outputs; a plain
     `jax.jit` of `Exported.call` would lower and load the program again for those."""
 
-    def __init__(self, exp):
+    def __init__(self, exp, options: dict | None = None):
         self.exp = exp
+        self.options = options
         self.compiled = None
 
     def __call__(self, *leaves):
         if self.compiled is None:
-            self.compiled = jax.jit(self.exp.call).lower(*leaves).compile()
+            lowered = jax.jit(self.exp.call).lower(*leaves)
+            try:
+                self.compiled = lowered.compile(compiler_options=self.options)
+            except Exception as err:  # noqa: BLE001 - an option this jaxlib does not have
+                if not self.options or "compile option" not in str(err):
+                    raise
+                log.info("compile options %s not taken (%s): XLA's defaults", self.options,
+                         err)
+                self.compiled = lowered.compile()
         return self.compiled(*leaves)
 
 class StoredProgram:
     """A function run as a stored, exported program (module doc). Call it as the function;
     ``plain`` is the `eqx.filter_jit` of the function, used where no program can be stored."""
 
-    def __init__(self, fn: Callable, name: str, states: tuple[str, ...] = ()):
+    def __init__(self, fn: Callable, name: str, states: tuple[str, ...] = (),
+                 options: Callable[[dict], dict | None] | None = None):
         self.fn = fn
         self.name = name
         self.states = states
+        self.options = options
         self.plain = eqx.filter_jit(fn)
         self._signature = inspect.signature(fn)
         self._loaded: dict[str, Any] = {}
@@ -263,19 +297,20 @@ class StoredProgram:
         # strong, and one program must serve the first chunk and the later ones
         args = jax.tree_util.tree_map(_strong, bound.args)
         folder = program_dir()
+        opts = self.options(bound.arguments) if self.options is not None else None
         if self.states and folder is not None:
-            return self._in_blocks(folder, bound, args)
-        return self._run(folder, args)
+            return self._in_blocks(folder, bound, args, opts)
+        return self._run(folder, args, opts)
 
-    def _in_blocks(self, folder: Path, bound, args):
+    def _in_blocks(self, folder: Path, bound, args, opts=None):
         """Call the program on blocks of STATE_BLOCK saved states (module doc)."""
         names = list(bound.arguments)
         at = [names.index(k) for k in self.states if bound.arguments.get(k) is not None]
         if any(not eqx.is_array(args[i]) or isinstance(args[i], jax.core.Tracer) for i in at):
-            return self._run(None, args)
+            return self._run(None, args, opts)
         n = int(args[at[0]].shape[0])
         if n == 0:
-            return self._run(None, args)
+            return self._run(None, args, opts)
         # cut, padded and joined in NumPy on the host: eager jax operations would compile a
         # small program for every new history length
         b, pieces = STATE_BLOCK, []
@@ -287,20 +322,20 @@ class StoredProgram:
                 if h.shape[0] < b:   # padded with its last state (valid, finite)
                     h = np.concatenate([h, np.repeat(h[-1:], b - h.shape[0], axis=0)])
                 block[i] = h
-            out = self._run(folder, tuple(block))
+            out = self._run(folder, tuple(block), opts)
             bad = [x.shape for x in jax.tree_util.tree_leaves(out) if x.shape[:1] != (b,)]
             if bad:
                 raise RuntimeError(f"program {self.name!r}: outputs {bad} are not per state")
             pieces.append(out)
         return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:n], *pieces)
 
-    def _run(self, folder: Path | None, args):
+    def _run(self, folder: Path | None, args, opts: dict | None = None):
         key = program_key(self.name, args) if folder is not None else None
         if key is None:
             return self.plain(*args)
         prog = self._loaded.get(key, _MISS)
         if prog is _MISS:
-            prog = self._load(folder, key) or self._export(folder, key, args)
+            prog = self._load(folder, key, opts) or self._export(folder, key, args, opts)
             self._loaded[key] = prog
         if prog is None:
             return self.plain(*args)
@@ -309,7 +344,7 @@ class StoredProgram:
         return jax.tree_util.tree_unflatten(out_tree, call(*dyn))
 
 
-    def _load(self, folder: Path, key: str):
+    def _load(self, folder: Path, key: str, opts: dict | None = None):
         path = folder / f"{key}.bin"
         try:
             blob = path.read_bytes()
@@ -321,9 +356,9 @@ class StoredProgram:
             log.info("stored program %s unreadable (%s): tracing again", path.name, err)
             return None
         jax.monitoring.record_event(LOAD_EVENT, fun_name=self.name)
-        return _Compiled(exp), jax.tree_util.tree_structure(skeleton)
+        return _Compiled(exp, opts), jax.tree_util.tree_structure(skeleton)
 
-    def _export(self, folder: Path, key: str, args):
+    def _export(self, folder: Path, key: str, args, opts: dict | None = None):
         dyn, static = eqx.partition(args, eqx.is_array)
         in_leaves, in_tree = jax.tree_util.tree_flatten(dyn)
         out_holder = {}
@@ -346,15 +381,18 @@ class StoredProgram:
             return None
         folder.mkdir(parents=True, exist_ok=True)
         write_atomic(folder / f"{key}.bin", blob)
-        return _Compiled(exp), jax.tree_util.tree_structure(out_holder["skeleton"])
+        return _Compiled(exp, opts), jax.tree_util.tree_structure(out_holder["skeleton"])
 
 
-def stored(name: str, states: tuple[str, ...] = ()) -> Callable[[Callable], StoredProgram]:
+def stored(name: str, states: tuple[str, ...] = (),
+           options: Callable[[dict], dict | None] | None = None
+           ) -> Callable[[Callable], StoredProgram]:
     """Decorator: run the function as a `StoredProgram` named `name` (module doc). The
     function takes pytrees of arrays and static data (as `eqx.filter_jit`) and returns a
     pytree of arrays. `states`: the names of its history arguments (leading axis: the saved
     state; every output then has that leading axis too): it runs in blocks of saved
-    states."""
+    states. `options`: {argument name: value} → XLA compile options of that call's program
+    (None: XLA's defaults), e.g. `batch_options`."""
     def wrap(fn: Callable) -> StoredProgram:
-        return StoredProgram(fn, name, states)
+        return StoredProgram(fn, name, states, options)
     return wrap

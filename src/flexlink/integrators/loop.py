@@ -25,7 +25,7 @@ import numpy as np
 from ..arrays import device_array
 from ..kane.constraints import joint_block_ratio
 from ..model.model import Model
-from ..programs import stored
+from ..programs import batch_options, stored
 from .adjoint import NoAdjoint
 from .codes import LOCKED, OK
 from .linear_solvers import Matrix, empty_matrix
@@ -113,7 +113,12 @@ def advance_blocks(model: Model, integ, carry: Carry, h, n_active, n_blocks: int
     return jax.lax.scan(block, carry, jnp.arange(n_blocks))
 
 
-@stored("run_chunk")
+def _batched_options(arguments: dict):
+    """XLA compile options of the step chunk and initial state: `batch_options` when vmapped."""
+    return batch_options(arguments) if arguments.get("batched") else None
+
+
+@stored("run_chunk", options=_batched_options)
 def run_chunk(model: Model, integ, carry: Carry, h, n_active, n_blocks: int, save_every,
               lock_check: bool, batched: bool):
     """`advance_blocks` compiled; with batched=True vmapped over the leading axis of model.p
@@ -132,7 +137,7 @@ def run_chunk(model: Model, integ, carry: Carry, h, n_active, n_blocks: int, sav
     return jax.vmap(one, axis_name="variant")(model.p, carry)
 
 
-@stored("initial")
+@stored("initial", options=_batched_options)
 def initial(model: Model, integ, t0, q0, qd0, batched: bool = False) -> State:
     """`initial_state` compiled (vmapped over model.p, q0, q̇0 when batched)."""
     lay = integ.layout(model)
