@@ -75,10 +75,12 @@ def _child() -> dict:
 
     mech = spin_up_beam(elements=8)
 
+    def peak_tip(s):      # one function object: a new one per call would retrace each time
+        return s.peak(s.node_displacement("beam", "tip")[:, 1])
+
     def gradient():
         return fl.sensitivity(mech, ["beam.EI", "beam.mass_per_length",
-                                     "hub.drive.final_speed"],
-                              lambda s: s.peak(s.node_displacement("beam", "tip")[:, 1]),
+                                     "hub.drive.final_speed"], peak_tip,
                               t_end=4.0, dt=1e-3, mode="reverse")
     gradient()
     walls = []

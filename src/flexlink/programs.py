@@ -33,8 +33,9 @@ save interval, instead of one per number of saved states.
 options for that call's program (or None). The vmapped batch programs (the step chunk and the
 initial state of a sweep) use `batch_options`: YNNPACK fusions off. jaxlib 0.10 hands the
 small batched products and reductions of a vmapped step to YNNPACK, which made the benchmark
-batches 2–3× slower, while the unbatched programs (single runs and their reverse gradients, up
-to 20 % faster with them) keep XLA's defaults (`benchmarks/xla_flags.py`). A jaxlib without the
+batches 2–3× slower. The unbatched programs (single runs, reverse gradients) keep XLA's
+defaults: there YNNPACK made no difference beyond the noise (`benchmarks/xla_flags.py`), and a
+setting measured to help only batches is applied only to them. A jaxlib without the
 option compiles without it; ``FLEXLINK_XLA_FLAGS=xla`` or the user's own
 ``--xla_cpu_experimental_ynn_fusion_type`` in XLA_FLAGS keeps XLA's defaults everywhere. A
 program that is not stored (the plain `eqx.filter_jit`) is compiled with XLA's defaults.
