@@ -1,4 +1,4 @@
-"""Why a vmapped slider-crank batch costs as much per variant as single runs: each part of the
+"""What a vmapped slider-crank batch costs per variant against a single run: each part of the
 step timed alone at batch size 1 and 16.
 
 Usage: python3 benchmarks/batch_breakdown.py [--batch 16] [--repeats 5]
@@ -6,12 +6,14 @@ Writes benchmarks/results/batch_breakdown.json.
 
 The state is that of the flexible slider-crank (8 elements, dt 1e-5 s) after 200 steps, copied
 B times (B = 1 and --batch). Each part is vmapped over the copies and evaluated N times in one
-`fori_loop`; µs per batched call = median over the repeats / N, and per member = that / B. The
-parts: the step residual, the iteration matrix (tangent + its inverse), the tangent alone (the
-iteration matrix of `kane.equations`), the LU inverse alone, and one whole step with the
-matrix kept (`step_with_retry` under vmap, as a sweep runs it: the matrix is refreshed for the
-batch when a member asks). A part whose cost per member does not fall with B is bound by its
-arithmetic, not by XLA's per-operation overhead, and batching cannot amortize it.
+`fori_loop`, compiled with the XLA options of a sweep's batch programs
+(`flexlink.programs.batch_options`: YNNPACK fusions off); µs per batched call = median over
+the repeats / N, and per member = that / B. The parts: the step residual, the iteration matrix
+(tangent + its inverse), the tangent alone (the iteration matrix of `kane.equations`), the LU
+inverse alone, and one whole step with the matrix kept (`step_with_retry` under vmap, as a
+sweep runs it: the matrix is refreshed for the batch when a member asks). A part whose cost
+per member does not fall with B is bound by its arithmetic, not by XLA's per-operation
+overhead, and batching cannot amortize it.
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     import flexlink as fl
+    from flexlink.programs import batch_options
     from flexlink.integrators.generalized_alpha import GeneralizedAlpha
     from flexlink.integrators.linear_solvers import dense_inverse, empty_matrix
     from flexlink.integrators.state import State
@@ -70,8 +73,7 @@ def main(argv=None) -> int:
     def timed(f, x, batched_step=False):
         fb = jax.vmap(f, axis_name="b") if batched_step else jax.vmap(f)
 
-        @jax.jit
-        def g(x):
+        def loop(x):
             def body(i, c):
                 y = fb(c)
                 if batched_step:
@@ -79,6 +81,8 @@ def main(argv=None) -> int:
                 return c + 1e-300 * sum(jnp.sum(v) for v in jax.tree_util.tree_leaves(y))
             return jax.lax.fori_loop(0, a.n, body, x)
 
+        # compiled as a sweep's batch programs are (YNNPACK fusions off)
+        g = jax.jit(loop).lower(x).compile(compiler_options=batch_options())
         jax.block_until_ready(g(x))
         ts = []
         for _ in range(a.repeats):
