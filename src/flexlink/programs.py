@@ -81,10 +81,10 @@ _SAFE_MODULES = ("builtins", "numpy", "jax", "jaxlib", "equinox", "pydantic", "t
 YNN_OFF = {"xla_cpu_experimental_ynn_fusion_type": ""}
 
 
-def batch_options(arguments: dict | None = None) -> dict | None:
+def batch_options() -> dict | None:
     """XLA compile options of a vmapped batch program (module doc): YNNPACK fusions off,
-    unless FLEXLINK_XLA_FLAGS=xla or XLA_FLAGS sets that option itself. Takes the program's
-    bound arguments (unused: every call of a batch program gets them); returns a dict or None."""
+    unless FLEXLINK_XLA_FLAGS=xla or XLA_FLAGS sets that option itself. Returns a dict or
+    None (XLA's defaults)."""
     if (os.environ.get("FLEXLINK_XLA_FLAGS", "").lower() == "xla"
             or "xla_cpu_experimental_ynn_fusion_type" in os.environ.get("XLA_FLAGS", "")):
         return None
@@ -393,7 +393,7 @@ def stored(name: str, states: tuple[str, ...] = (),
     pytree of arrays. `states`: the names of its history arguments (leading axis: the saved
     state; every output then has that leading axis too): it runs in blocks of saved
     states. `options`: {argument name: value} → XLA compile options of that call's program
-    (None: XLA's defaults), e.g. `batch_options`."""
+    (None: XLA's defaults)."""
     def wrap(fn: Callable) -> StoredProgram:
         return StoredProgram(fn, name, states, options)
     return wrap

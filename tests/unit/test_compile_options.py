@@ -31,7 +31,7 @@ def _has_ynn_option() -> bool:
 def test_the_batch_options_turn_ynnpack_fusions_off():
     exp, x = _exported_product()
     default = programs._Compiled(exp)
-    off = programs._Compiled(exp, programs.batch_options({}))
+    off = programs._Compiled(exp, programs.batch_options())
     np.testing.assert_array_equal(np.asarray(default(x, x)), np.asarray(off(x, x)))
     assert default.compiled.as_text().count("__ynn_fusion") >= 1    # so the option acts
     assert off.compiled.as_text().count("__ynn_fusion") == 0
@@ -46,12 +46,12 @@ def test_an_option_this_jaxlib_lacks_compiles_with_the_defaults():
 def test_the_user_can_keep_xla_defaults(monkeypatch):
     monkeypatch.delenv("FLEXLINK_XLA_FLAGS", raising=False)
     monkeypatch.delenv("XLA_FLAGS", raising=False)
-    assert programs.batch_options({}) == programs.YNN_OFF
+    assert programs.batch_options() == programs.YNN_OFF
     monkeypatch.setenv("FLEXLINK_XLA_FLAGS", "xla")
-    assert programs.batch_options({}) is None
+    assert programs.batch_options() is None
     monkeypatch.delenv("FLEXLINK_XLA_FLAGS")
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_experimental_ynn_fusion_type=dot")
-    assert programs.batch_options({}) is None
+    assert programs.batch_options() is None
 
 
 def test_a_sweep_compiles_its_batch_with_the_options_a_single_run_without(monkeypatch):

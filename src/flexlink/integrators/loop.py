@@ -115,7 +115,7 @@ def advance_blocks(model: Model, integ, carry: Carry, h, n_active, n_blocks: int
 
 def _batched_options(arguments: dict):
     """XLA compile options of the step chunk and initial state: `batch_options` when vmapped."""
-    return batch_options(arguments) if arguments.get("batched") else None
+    return batch_options() if arguments.get("batched") else None
 
 
 @stored("run_chunk", options=_batched_options)
