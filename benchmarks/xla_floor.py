@@ -14,6 +14,15 @@ with the count: about 0.05 µs at 8 fusions, 0.25 µs at 60); a least-squares sl
 too. With the fusion counts
 of the slider-crank's compiled step (`iteration_breakdown.py`) it gives the floor of one
 iteration of the present kernels, to compare with Exudyn's µs per iteration.
+
+Caution (2026-12-22): the figure per fusion overstates the cost of an operation. XLA drops
+the optimization barriers of this chain and fuses it with recomputation: the j-th fusion
+recomputes the j − 1 reductions before it, so the work grows as k², and µs per fusion grows
+with k for that reason. The steps of flexlink's real programs cost 0.03–0.1 µs per dispatched
+operation (`iteration_breakdown.py`: wall µs of the step residual over its dispatched
+operations, and the profiler's count of executed operations per step); what is left per
+operation is XLA's CPU thunk executor, which runs a program of more than 8 operations on its
+thread pool.
 """
 from __future__ import annotations
 

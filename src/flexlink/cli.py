@@ -193,8 +193,9 @@ def run(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
 
 _SWEEP_HELP = (
     "Run the transient analysis of a model file for every variant of a parameter sweep, in "
-    "vmapped batches: in-process (default), on N local worker processes (--workers N) or on a "
-    "Dask cluster (--scheduler ADDR). One NetCDF file (variant × time) with the parameter "
+    "vmapped batches: in-process or on local worker processes (--workers auto, the default: "
+    "in-process for a small sweep, one worker per core for a large one), on N local worker "
+    "processes (--workers N) or on a Dask cluster (--scheduler ADDR). One NetCDF file (variant × time) with the parameter "
     "values as coordinates along `variant`.\n\n"
     "Parameter paths start at an item's name: rod.E, rod.diameter, beam.EI, "
     "hub.drive.final_speed, tip_load.force[1], gravity[1] (see flexlink.parameters).\n\n"
@@ -232,9 +233,11 @@ def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
           scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                                   help="run the chunks on "
                                                   "the Dask scheduler at tcp://HOST:PORT"),
-          workers: Optional[int] = typer.Option(None, "--workers", help="run the chunks on an "
-                                                "embedded local Dask cluster of N worker "
-                                                "processes (loopback only)"),
+          workers: str = typer.Option("auto", "--workers", metavar="auto|N",
+                                      help="run the chunks on an embedded local Dask "
+                                      "cluster of N worker processes (loopback only); auto: "
+                                      "in-process below 200,000 variant-steps or on one "
+                                      "core, else one worker per core"),
           quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
           strict: bool = typer.Option(False, "--strict", help="fail (exit code 3) when a "
                                       "validity monitor warned on any variant (the results "

@@ -217,9 +217,38 @@ def spread_over(plan: SweepPlan, n_workers: int) -> SweepPlan:
     return SweepPlan(**{**plan.__dict__, **_chunking(plan.variants, plan.names, size)})
 
 
+# `workers="auto"`: a sweep of fewer variant-steps runs in-process. Starting a local cluster
+# and its workers' imports cost 3-5 s on 2 cores; the break-even of in-process against 2
+# workers was ~6e4 variant-steps for the flexible slider-crank (7.1k against 11.7k
+# variant-steps/s) and ~5e5 for the spin-up beam (46k against 71k), README "Benchmarks"
+AUTO_MIN_VARIANT_STEPS = 200_000
+
+
+def auto_workers(plan: SweepPlan, cpus: int | None = None) -> int | None:
+    """The number of local worker processes `workers="auto"` starts for a sweep plan: None
+    (in-process) on a machine with one core, for a single variant, or for fewer than
+    AUTO_MIN_VARIANT_STEPS variant-steps; otherwise one per core, at most one per variant."""
+    cpus = (os.cpu_count() or 1) if cpus is None else cpus
+    st = plan.settings
+    n_steps = step_count(0.0, st["t_end"], st["dt"], st["save_every"])
+    if cpus < 2 or plan.n_variants < 2 or plan.n_variants * n_steps < AUTO_MIN_VARIANT_STEPS:
+        return None
+    return min(cpus, plan.n_variants)
+
+
+def check_workers(workers) -> None:
+    """Raise ModelError unless workers is None, "auto" or an integer ≥ 1."""
+    if workers is None or workers == "auto":
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ModelError([Problem("--workers", f"must be an integer ≥ 1 or 'auto', got "
+                                  f"{workers!r}", "give a positive number of worker "
+                                  "processes, or auto")])
+
+
 def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
                grid: str = "product", t_end: float | None = None, analysis: str | None = None,
-               scheduler: str | None = None, workers: int | None = None, client=None,
+               scheduler: str | None = None, workers: int | str | None = None, client=None,
                batch_size: int = 64, outputs: bool = True,
                progress: Callable[[int, int], None] | None = None,
                stats: dict | None = None, plan: SweepPlan | None = None):
@@ -231,7 +260,9 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
         grid: 'product' (every combination, the first path varies slowest) or 'zip'.
         t_end: override the analysis' end time [s].
         scheduler: address of a Dask scheduler ("tcp://HOST:PORT") to run the chunks on;
-        workers: or the number of worker processes of an embedded LocalCluster on loopback;
+        workers: or the number of worker processes of an embedded LocalCluster on loopback,
+            or "auto": in-process for a small sweep, else one worker per core
+            (`auto_workers`);
         client: or an existing `distributed.Client`. None of them: in-process, chunk by chunk.
         batch_size: variants per chunk (one task, one vmapped batch); on workers, a sweep
             with fewer chunks than workers is cut into one chunk per worker.
@@ -251,15 +282,19 @@ def sweep_file(path, params: Mapping[str, Sequence[float]] | None = None, *,
         `RuntimeError` if the gathered chunks do not cover every variant exactly once.
     """
     t_start = time.perf_counter()
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ModelError([Problem("--workers", f"must be an integer ≥ 1, got {workers!r}",
-                                  "give a positive number of worker processes")])
+    check_workers(workers)
+    if workers == "auto" and (scheduler is not None or client is not None):
+        workers = None
     if sum(x is not None for x in (scheduler, workers, client)) > 1:
         raise ModelError([Problem("--scheduler/--workers", "give only one of them",
                                   "connect to a scheduler OR start local workers")])
     if plan is None:
         plan = plan_sweep(path, params or {}, grid=grid, t_end=t_end, analysis=analysis,
                           batch_size=batch_size)
+    if workers == "auto":
+        workers = auto_workers(plan)
+    if stats is not None:
+        stats["workers"] = workers
     text, label, settings, vs, models = (plan.text, plan.label, plan.settings, plan.variants,
                                          plan.models)
     settings = dict(settings, outputs=bool(outputs))

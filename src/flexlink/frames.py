@@ -15,6 +15,8 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 
+import numpy as np
+
 from .arrays import namespace
 
 
@@ -31,17 +33,26 @@ def rotation(alpha):
     """2×2 rotation matrix A(α) of the plane (NumPy when α is a plain number: no compilation
     outside a trace, `flexlink.arrays`)."""
     xp = namespace(alpha)
-    c, s = xp.cos(alpha), xp.sin(alpha)
-    return xp.stack([xp.stack([c, -s]), xp.stack([s, c])])
+    a = xp.asarray(alpha, dtype=float)
+    c, s = xp.cos(a)[..., None, None], xp.sin(a)[..., None, None]
+    # c I + s J with constant matrices: broadcast products that fuse, no concatenation
+    return c * _EYE2 + s * _J2
+
+
+_EYE2 = np.eye(2)
+_J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 def planar(x, y, angle) -> Frame:
     """The planar frame with origin (x, y) [m] rotated by `angle` [rad] (NumPy arrays when all
     three are plain numbers)."""
     xp = namespace(x, y, angle)
-    return Frame(rotation(angle), xp.stack([xp.asarray(x, dtype=float),
-                                            xp.asarray(y, dtype=float)]),
+    x, y = xp.asarray(x, dtype=float), xp.asarray(y, dtype=float)
+    return Frame(rotation(angle), x[..., None] * _EX + y[..., None] * _EY,
                  xp.asarray(angle, dtype=float))
+
+
+_EX, _EY = np.array([1.0, 0.0]), np.array([0.0, 1.0])
 
 
 def identity(dim: int = 2) -> Frame:
@@ -49,21 +60,53 @@ def identity(dim: int = 2) -> Frame:
     return Frame(jnp.eye(dim), jnp.zeros(dim), jnp.asarray(0.0) if dim == 2 else None)
 
 
+def mm(a, b):
+    """The matrix product a @ b of small matrices (…, n, k) @ (…, k, m), leading axes
+    broadcast, written so that XLA on CPU fuses it with its neighbours (a `dot_general` is a
+    library call of its own, `benchmarks/iteration_breakdown.py`): for k = 2 (the plane) as
+    a sum of k broadcast products, for k ≥ 3 as one broadcast product and one reduction
+    (unrolled, a spatial chain's step program had 3.6× the instructions, compiled 1.6× slower
+    and ran 2.6× slower: the UR5's whole step 283 against 109 µs). NumPy arrays give NumPy
+    arrays."""
+    if a.shape[-1] > 2:
+        return (a[..., :, :, None] * b[..., None, :, :]).sum(-2)
+    out = a[..., :, 0:1] * b[..., 0:1, :]
+    for i in range(1, a.shape[-1]):
+        out = out + a[..., :, i:i + 1] * b[..., i:i + 1, :]
+    return out
+
+
+def mv(a, x):
+    """The matrix–vector product a @ x (…, n, k) @ (…, k) → (…, n), as `mm`."""
+    if a.shape[-1] > 2:
+        return (a * x[..., None, :]).sum(-1)
+    out = a[..., :, 0] * x[..., None, 0]
+    for i in range(1, a.shape[-1]):
+        out = out + a[..., :, i] * x[..., None, i]
+    return out
+
+
+def tr(a):
+    """The transpose of the last two axes."""
+    return a.swapaxes(-1, -2)
+
+
 def compose(a: Frame, b: Frame) -> Frame:
-    """The product a ∘ b (T_a T_b): frame b given in frame a, expressed in a's parent."""
+    """The product a ∘ b (T_a T_b): frame b given in frame a, expressed in a's parent (frames
+    may carry leading axes, broadcast)."""
     angle = None if a.angle is None or b.angle is None else a.angle + b.angle
-    return Frame(a.R @ b.R, a.p + a.R @ b.p, angle)
+    return Frame(mm(a.R, b.R), a.p + mv(a.R, b.p), angle)
 
 
 def inverse(a: Frame) -> Frame:
     """The inverse transform T⁻¹."""
-    rt = a.R.T
-    return Frame(rt, -(rt @ a.p), None if a.angle is None else -a.angle)
+    rt = tr(a.R)
+    return Frame(rt, -mv(rt, a.p), None if a.angle is None else -a.angle)
 
 
 def apply(a: Frame, x):
-    """Parent coordinates p + R x of a point with frame coordinates x (d,)."""
-    return a.p + a.R @ x
+    """Parent coordinates p + R x of a point with frame coordinates x (…, d)."""
+    return a.p + mv(a.R, x)
 
 
 def translation(p) -> Frame:
@@ -95,15 +138,19 @@ def vee(m):
 
 
 def cross(w, r):
-    """ω × r for an angular vector ω ((1,) plane, (3,) space) and a vector r (d,)."""
-    return hat(w) @ r
+    """ω × r for an angular vector ω ((…, 1) plane, (…, 3) space) and a vector r (…, d)."""
+    if r.shape[-1] == 2:
+        return w[..., 0:1] * jnp.stack([-r[..., 1], r[..., 0]], -1)
+    return jnp.stack([w[..., 1] * r[..., 2] - w[..., 2] * r[..., 1],
+                      w[..., 2] * r[..., 0] - w[..., 0] * r[..., 2],
+                      w[..., 0] * r[..., 1] - w[..., 1] * r[..., 0]], -1)
 
 
 def moment(r, f):
     """r × f as an angular vector ((1,) in the plane, (3,) in space)."""
     if r.shape[-1] == 2:
         return (r[..., 0] * f[..., 1] - r[..., 1] * f[..., 0])[..., None]
-    return jnp.cross(r, f)
+    return cross(r, f)
 
 
 def homogeneous(a: Frame):
@@ -119,7 +166,7 @@ def homogeneous(a: Frame):
 def axis_rotation(axis, angle):
     """3×3 rotation by `angle` [rad] about the unit vector `axis` (3,) (Rodrigues)."""
     k = hat(jnp.asarray(axis, dtype=float))
-    return jnp.eye(3) + jnp.sin(angle) * k + (1.0 - jnp.cos(angle)) * (k @ k)
+    return jnp.eye(3) + jnp.sin(angle) * k + (1.0 - jnp.cos(angle)) * mm(k, k)
 
 
 def rot_x(angle):
@@ -133,10 +180,16 @@ def rot_y(angle):
 
 
 def rot_z(angle):
-    """3×3 rotation about z by `angle` [rad]."""
-    c, s = jnp.cos(angle), jnp.sin(angle)
-    z, o = jnp.zeros_like(c), jnp.ones_like(c)
-    return jnp.stack([jnp.stack([c, -s, z]), jnp.stack([s, c, z]), jnp.stack([z, z, o])])
+    """3×3 rotation about z by `angle` [rad] (c P + s Q + e_z e_zᵀ with constant matrices:
+    broadcast products that fuse, no concatenation)."""
+    a = jnp.asarray(angle)
+    c, s = jnp.cos(a)[..., None, None], jnp.sin(a)[..., None, None]
+    return c * _PZ + s * _QZ + _EZZ
+
+
+_PZ = np.diag([1.0, 1.0, 0.0])
+_QZ = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+_EZZ = np.diag([0.0, 0.0, 1.0])
 
 
 def rpy(roll, pitch, yaw):

@@ -61,6 +61,7 @@ import numpy as np
 import jax.monitoring
 
 from .runtime import register_program_cache, write_atomic
+from .xla_options import LEGACY_EMITTERS, YNN_OFF, base_options, batch_options  # noqa: F401
 
 log = logging.getLogger("flexlink")
 
@@ -76,19 +77,6 @@ _FILE_HASHES: dict = {}      # (path, mtime, size) → sha256 of a foreign modul
 _OWN = __name__.rsplit(".", 1)[0]
 _SAFE_MODULES = ("builtins", "numpy", "jax", "jaxlib", "equinox", "pydantic", "typing",
                  "collections", "dataclasses", "enum", "functools")
-
-
-YNN_OFF = {"xla_cpu_experimental_ynn_fusion_type": ""}
-
-
-def batch_options() -> dict | None:
-    """XLA compile options of a vmapped batch program (module doc): YNNPACK fusions off,
-    unless FLEXLINK_XLA_FLAGS=xla or XLA_FLAGS sets that option itself. Returns a dict or
-    None (XLA's defaults)."""
-    if (os.environ.get("FLEXLINK_XLA_FLAGS", "").lower() == "xla"
-            or "xla_cpu_experimental_ynn_fusion_type" in os.environ.get("XLA_FLAGS", "")):
-        return None
-    return dict(YNN_OFF)
 
 
 def program_dir() -> Path | None:
@@ -271,12 +259,31 @@ class _Compiled:
                 self.compiled = lowered.compile()
         return self.compiled(*leaves)
 
+def _deriving(fn: Callable) -> Callable:
+    """fn with each argument that has a `program_entry()` method (a `Model`: its derived
+    constants, `flexlink.model.derived`) replaced by its result at the entry, except where
+    the function is vmapped over the parameters (batched=True: it does so per variant)."""
+    sig = inspect.signature(fn)
+
+    @functools.wraps(fn)
+    def run(*args, **kwargs):
+        bound = sig.bind(*args, **kwargs)
+        if not bound.arguments.get("batched", False):
+            for k, v in bound.arguments.items():
+                if callable(getattr(v, "program_entry", None)):
+                    bound.arguments[k] = v.program_entry()
+        return fn(*bound.args, **bound.kwargs)
+
+    return run
+
+
 class StoredProgram:
     """A function run as a stored, exported program (module doc). Call it as the function;
     ``plain`` is the `eqx.filter_jit` of the function, used where no program can be stored."""
 
     def __init__(self, fn: Callable, name: str, states: tuple[str, ...] = (),
                  options: Callable[[dict], dict | None] | None = None):
+        fn = _deriving(fn)
         self.fn = fn
         self.name = name
         self.states = states
@@ -298,7 +305,8 @@ class StoredProgram:
         # strong, and one program must serve the first chunk and the later ones
         args = jax.tree_util.tree_map(_strong, bound.args)
         folder = program_dir()
-        opts = self.options(bound.arguments) if self.options is not None else None
+        opts = (self.options(bound.arguments) if self.options is not None else None) or \
+            base_options()
         if self.states and folder is not None:
             return self._in_blocks(folder, bound, args, opts)
         return self._run(folder, args, opts)

@@ -89,6 +89,8 @@ def test_cli_values_zip_grid(tmp_path, reference):
     (["--param", "beam.EI=1:2:2", "--grid", "diagonal"], "--grid"),
     (["--param", "beam.EI=1:2:2", "--t-end", "-1"], "--t-end"),
     (["--param", "beam.EI=1:2:2", "--batch-size", "0"], "--batch-size"),
+    (["--param", "beam.EI=1:2:2", "--workers", "0"], "--workers"),
+    (["--param", "beam.EI=1:2:2", "--workers", "many"], "integer ≥ 1 or 'auto'"),
     ([], "no parameter to sweep"),
 ])
 def test_bad_input_exit_2(tmp_path, args, text):
@@ -143,6 +145,29 @@ def test_failed_task_gets_a_code_others_written(monkeypatch, reference):
     np.testing.assert_allclose(ds["q"].values[:2], ref.q[:2], rtol=0,
                                atol=1e-12 * np.max(np.abs(ref.q)))
     assert "6: the task running this variant failed" in ds["code"].attrs["flag_meanings"]
+
+
+def test_workers_auto_runs_a_small_sweep_in_process_and_a_large_one_on_every_core():
+    """`--workers auto` (the default): in-process below AUTO_MIN_VARIANT_STEPS variant-steps,
+    for one variant or on one core; else one worker per core, at most one per variant."""
+    from flexlink.distributed import AUTO_MIN_VARIANT_STEPS, auto_workers, plan_sweep
+
+    small = plan_sweep(SPIN, {"beam.EI": np.linspace(1e4, 2e4, 5)}, t_end=T_END)
+    assert 5 * T_END / 1e-3 < AUTO_MIN_VARIANT_STEPS      # the file's dt is 1e-3 s
+    assert auto_workers(small, cpus=8) is None
+    big = plan_sweep(SPIN, {"beam.EI": np.linspace(1e4, 2e4, 5)}, t_end=50.0)
+    assert 5 * 50.0 / 1e-3 >= AUTO_MIN_VARIANT_STEPS
+    assert auto_workers(big, cpus=2) == 2 and auto_workers(big, cpus=8) == 5
+    assert auto_workers(big, cpus=1) is None
+    one = plan_sweep(SPIN, {"beam.EI": [1e4]}, t_end=400.0)
+    assert auto_workers(one, cpus=8) is None
+
+
+def test_default_workers_is_auto_and_a_small_sweep_runs_in_process(tmp_path):
+    r = CliRunner().invoke(app, ["sweep", str(SPIN), "--values", "beam.EI=1e4,2e4", "--t-end",
+                                 "0.01", "-o", str(tmp_path / "x.nc"), "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert "in-process (--workers auto)" in r.output
 
 
 def test_a_sweep_smaller_than_the_workers_batches_is_spread_over_them():

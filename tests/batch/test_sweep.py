@@ -32,14 +32,17 @@ def test_sweep_equals_one_by_one(crank, crank_sweep):
         np.testing.assert_allclose(res.t, sol.t, rtol=0, atol=1e-15)
         np.testing.assert_array_equal(res.newton_iterations[k], sol.newton_iterations)
         # positions to 1e-12 of their scale. Speeds and multipliers of this stiff rod (h = 1e-5
-        # s, axial modes near 1e5 rad/s) are reproducible only to ~1e-11 and ~1e-9: moving one
-        # initial elastic coordinate by 1e-18 m changes a single run by 2.5e-12 (q̇) and 2.2e-9
-        # (λ) of their scale, and batched XLA kernels differ from unbatched ones in the last bit.
+        # s, axial modes near 1e5 rad/s) are reproducible only to ~1e-11 and ~1e-8: moving one
+        # initial elastic coordinate by 1e-18 m changes a single run by 1.0e-11 (q̇) and 1.4e-8
+        # (λ) of their scale (measured 2026-12-22), and batched XLA kernels differ from
+        # unbatched ones in the last bit; the multipliers of a run at the default Newton
+        # tolerance are themselves accurate to 6e-8 .. 3e-7 of their scale (against a run at
+        # atol = rtol = 1e-13), so agreement to 5e-8 is agreement to the solver's accuracy.
         np.testing.assert_allclose(res.q[k], sol.q, rtol=0, atol=1e-12 * np.max(np.abs(sol.q)))
         np.testing.assert_allclose(res.qd[k], sol.qd, rtol=0,
                                    atol=1e-10 * np.max(np.abs(sol.qd)))
         np.testing.assert_allclose(res.lam[k], sol.lam, rtol=0,
-                                   atol=1e-8 * np.max(np.abs(sol.lam)))
+                                   atol=5e-8 * np.max(np.abs(sol.lam)))
     # the variants really differ (the parameters reached the model)
     assert np.max(np.abs(res.q[0] - res.q[2])) > 1e-6
     assert np.max(np.abs(res.q[0] - res.q[1])) > 1e-3

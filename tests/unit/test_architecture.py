@@ -14,7 +14,7 @@ SRC = Path(flexlink.__file__).parent
 STAGES = ["spec", "model", "kane", "linalg", "integrators", "results", "analyses", "io_viz",
           "cli"]
 LEAVES = {"errors", "frames", "drives", "trajectories", "elements", "_version", "runtime", "keys",
-          "programs", "arrays",
+          "programs", "xla_options", "arrays",
           "__init__"}
 
 

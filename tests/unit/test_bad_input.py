@@ -87,3 +87,22 @@ def test_failure_not_raised_keeps_only_converged_states():
     assert sol.failure is not None
     assert np.all(np.isfinite(sol.q))
     assert sol.t[-1] < 0.01
+
+
+def test_non_finite_numbers_are_named_once_per_item_and_field():
+    """NaN and ±inf anywhere (a joint's place, a drive law's speed, gravity) are problems
+    naming the item and the field; a field another check names is not reported twice."""
+    m = Mechanism("inf", gravity=(0.0, float("nan")))
+    m.add(RigidBody(name="crank", mass=float("inf"), points={"pin": (0.1, 0.0)}))
+    m.add(RevoluteJoint(name="hub", parent="ground", child="crank",
+                        child_at=(float("-inf"), 0.0),
+                        drive=fl.ConstantSpeed(float("nan"))))
+    with pytest.raises(ModelError) as err:
+        m.compile()
+    probs = err.value.problems
+    text = [f"{p.item}: {p.message}" for p in probs]
+    assert any(t.startswith("hub: child_at[0] must be a finite number") for t in text), text
+    assert any(t.startswith("gravity: gravity[1] must be a finite number") for t in text), text
+    assert any(p.item == "hub" and "speed" in p.message for p in probs), text
+    assert sum(p.item == "crank" and p.message.startswith("mass") for p in probs) == 1, text
+    assert all(p.fix for p in probs)

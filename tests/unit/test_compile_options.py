@@ -1,6 +1,7 @@
-"""XLA compile options per stored program (`flexlink.programs`): the vmapped batch programs
-are compiled with YNNPACK fusions off, the others with XLA's defaults; an option this jaxlib
-lacks falls back to the defaults; the user can keep XLA's defaults."""
+"""XLA compile options per stored program (`flexlink.programs`): every stored program is
+compiled with XLA's loop emitters for CPU fusions, the vmapped batch programs also with
+YNNPACK fusions off; an option this jaxlib lacks falls back to the defaults; the user can
+keep XLA's defaults."""
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -46,15 +47,31 @@ def test_an_option_this_jaxlib_lacks_compiles_with_the_defaults():
 def test_the_user_can_keep_xla_defaults(monkeypatch):
     monkeypatch.delenv("FLEXLINK_XLA_FLAGS", raising=False)
     monkeypatch.delenv("XLA_FLAGS", raising=False)
-    assert programs.batch_options() == programs.YNN_OFF
+    assert programs.batch_options() == {**programs.LEGACY_EMITTERS, **programs.YNN_OFF}
+    assert programs.base_options() == programs.LEGACY_EMITTERS
     monkeypatch.setenv("FLEXLINK_XLA_FLAGS", "xla")
-    assert programs.batch_options() is None
+    assert programs.batch_options() is None and programs.base_options() is None
     monkeypatch.delenv("FLEXLINK_XLA_FLAGS")
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_experimental_ynn_fusion_type=dot")
-    assert programs.batch_options() is None
+    assert programs.batch_options() == programs.LEGACY_EMITTERS
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_use_fusion_emitters=true")
+    assert programs.base_options() is None
+    assert programs.batch_options() == programs.YNN_OFF
 
 
-def test_a_sweep_compiles_its_batch_with_the_options_a_single_run_without(monkeypatch):
+def test_the_base_options_compile_the_same_numbers():
+    """The loop emitters give the stored programs' results to round-off (a residual-like
+    program of small products and reductions)."""
+    f = jax.jit(lambda a, b: jnp.sum(jnp.sin(a)[:, :, None] * b[None], axis=1) + a.T @ b)
+    x = jnp.asarray(np.random.default_rng(0).normal(size=(7, 7)))
+    exp = jax.export.export(f)(x, x)
+    a = programs._Compiled(exp)(x, x)
+    b = programs._Compiled(exp, programs.base_options())(x, x)
+    np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-13)
+
+
+def test_a_sweep_compiles_its_batch_with_the_batch_options_a_single_run_with_the_base(
+        monkeypatch):
     if programs.program_dir() is None:
         pytest.skip("stored programs off (no compilation cache)")
     monkeypatch.delenv("FLEXLINK_XLA_FLAGS", raising=False)
@@ -74,5 +91,6 @@ def test_a_sweep_compiles_its_batch_with_the_options_a_single_run_without(monkey
     single, seen[:] = list(seen), []
     res = fl.sweep(m, {"beam.EI": [1.0e4, 2.0e4]}, t_end=0.01, dt=1e-3, monitors=None)
     assert np.all(res.code == 0)
-    assert single and all(o is None for o in single)
-    assert seen.count(programs.YNN_OFF) == 2      # the batched step chunk and initial state
+    assert single and all(o == programs.LEGACY_EMITTERS for o in single)
+    # the batched step chunk and initial state
+    assert seen.count({**programs.LEGACY_EMITTERS, **programs.YNN_OFF}) == 2

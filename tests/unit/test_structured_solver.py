@@ -136,8 +136,11 @@ def test_banded_and_dense_simulations_agree(case):
     scale = np.max(np.abs(qd), axis=0) + 1e-12
     assert np.max(np.abs(qb - qd) / scale) < 1e-9
     if model.top.n_constraints:
+        # multipliers to 1e-8 of their scale: the two solvers round differently, and the
+        # multipliers of the stiff slider-crank rod (h = 1e-5 s) move by ~1.4e-8 of their scale
+        # when one initial elastic coordinate moves by 1e-18 m (tests/batch/test_sweep.py)
         ld, lb = sols["dense"].lam, sols["banded"].lam
-        assert np.max(np.abs(lb - ld)) < 1e-9 * np.max(np.abs(ld))
+        assert np.max(np.abs(lb - ld)) < 1e-8 * np.max(np.abs(ld))
     assert np.max(np.abs(qd)) > 0   # the run moved
 
 

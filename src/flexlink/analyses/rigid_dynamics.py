@@ -4,7 +4,7 @@ Kane residual kernels the integrator uses — no separate recursive algorithm.
 With the inertia and gravity part of the residual (eq 25 without the applied forces of joint
 loads, point loads and force elements),
 
-    r₀(q, q̇, q̈) = Σ_b Jᵀ f_b(q, q̇, q̈)    (`kane.residual.local_forces` + `project`),
+    r₀(q, q̇, q̈) = Σ_b Jᵀ f_b(q, q̇, q̈)    (`kane.residual.inertia_residual`),
 
 the equations of motion under generalized joint forces τ are
 
@@ -26,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..kane.constraints import constraint_acceleration, constraint_jacobian
-from ..kane.residual import local_forces, project
+from ..kane.residual import inertia_residual
 from ..model.model import Model
 
 
@@ -38,7 +38,7 @@ def mass_matrix(model: Model, q):
     rows."""
     q = jnp.asarray(q, dtype=float)
     z = jnp.zeros_like(q)
-    return jax.jacfwd(lambda a: project(model, q, *local_forces(model, q, z, a)))(z)
+    return jax.jacfwd(lambda a: inertia_residual(model, q, z, a))(z)
 
 
 @eqx.filter_jit
@@ -48,7 +48,7 @@ def inverse_dynamics(model: Model, q, qd, qdd):
     loads, τ = r₀(q, q̇, q̈) = M q̈ + h (inertia and gravity). Constraint forces are not
     included: along Γ's rows (a quaternion's norm, closed loops) τ is defined up to Γᵀλ."""
     q, qd, qdd = (jnp.asarray(x, dtype=float) for x in (q, qd, qdd))
-    return project(model, q, *local_forces(model, q, qd, qdd))
+    return inertia_residual(model, q, qd, qdd)
 
 
 @eqx.filter_jit
@@ -59,7 +59,7 @@ def forward_dynamics(model: Model, q, qd, tau):
     q, qd, tau = (jnp.asarray(x, dtype=float) for x in (q, qd, tau))
     z = jnp.zeros_like(q)
     m = mass_matrix(model, q)
-    h = project(model, q, *local_forces(model, q, qd, z))
+    h = inertia_residual(model, q, qd, z)
     nc = model.top.n_constraints
     if not nc:
         return jnp.linalg.solve(m, tau - h)

@@ -38,6 +38,7 @@ from ..integrators.state import initial_state
 from ..kane.constraints import constraint_jacobian, constraints, joint_block
 from ..kane.equations import with_prescribed
 from ..kane.residual import residual, tangent
+from ..model.derived import with_derived
 from ..model.model import Model
 from ..parameters import ParameterFunction, get_parameter, parameter_function
 from ..results.traced import TracedSolution
@@ -81,6 +82,7 @@ def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
                                   f"{DERIVATIVE_SOLVERS}, got {derivative_solver!r}",
                                   "choose 'iterative' or 'direct'")])
     integ = integrator or GeneralizedAlpha()
+    model = with_derived(model)
     q0 = model.p.q0 if q0 is None else q0
     qd0 = model.p.qd0 if qd0 is None else qd0
     st0 = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0, integ.layout(model))

@@ -16,6 +16,7 @@ from ..integrators.loop import initial as initial_state_of
 from ..integrators.loop import run_steps, step_count
 from ..integrators.loop import trajectory as _trajectory
 from ..integrators.state import initial_state
+from ..model.derived import with_derived
 from ..model.model import Model
 from ..results.monitors import Monitors, check_validity, emit
 from ..results.solution import Solution
@@ -177,6 +178,7 @@ def trajectory(model: Model, dt, n_steps: int, *, integrator: GeneralizedAlpha |
     every step converged.
     """
     integ = integrator or GeneralizedAlpha()
+    model = with_derived(model)
     q0 = model.p.q0 if q0 is None else q0
     qd0 = model.p.qd0 if qd0 is None else qd0
     st = initial_state(model, jnp.asarray(t0, dtype=float), q0, qd0, integ.layout(model))

@@ -26,9 +26,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..arrays import namespace
-from ..frames import planar, rotation
-from .family import (LinkFamily, register_family, rigid_motion_acceleration,
-                     rigid_motion_velocity, twist_forces)
+from ..frames import cross, moment, mv, planar, rotation, tr
+from .family import LinkFamily, register_family, rigid_motion_velocity
 
 # 4-point Gauss–Legendre on [0, 1]: exact for the degree-6 inertia integrands.
 _GX, _GW = np.polynomial.legendre.leggauss(4)
@@ -127,63 +126,6 @@ def strain_energy(length, EA, EI, ue_link, angle, *, geometric: bool = True):
     return 0.5 * EA * length * eps**2 + 0.5 * EI * length * jnp.sum(GAUSS_W * kappa**2)
 
 
-def _link_shape(elem):
-    """(4, 2, 6) map from link-frame nodal coordinates to the link-frame displacement of the
-    centre line at the Gauss points (R^e N^e T^e), and the undeformed points (4, 2)."""
-    n, _, _, _ = _gauss_shape(elem.length)
-    c, s = jnp.cos(elem.angle), jnp.sin(elem.angle)
-    rot = jnp.array([[c, -s], [s, c]])
-    t3 = jnp.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    t6 = jnp.zeros((6, 6)).at[:3, :3].set(t3).at[3:, 3:].set(t3)
-    nl = jnp.einsum("ij,gjk,kl->gil", rot, n, t6)
-    x0 = elem.origin + GAUSS_XI[:, None] * elem.length * jnp.array([c, s])
-    return nl, x0
-
-
-def inertia_force(elem, R, tw, twr, u, ud, udd, gravity):
-    """−(F* + F_gravity) of one element (eqs 13–17): (f_tw (3,), f_u (6,)).
-
-    With s = X + R^e N^e u^e the link-frame position of a centre-line point, eq 14 reads
-    R̈ = a + α × As + ω × (ω × As) + 2ω × Aṡ + A s̈; the partial velocities (eq 16) are
-    ∂Ṙ/∂v = I, ∂Ṙ/∂ω = −hat(As), ∂Ṙ/∂u̇ = A R^e N^e. Integrated ∫ρA (∂Ṙ/∂ż)ᵀ (R̈ − g) dx by
-    4-point Gauss quadrature.
-    """
-    nl, x0 = _link_shape(elem)
-    s = x0 + nl @ u
-    acc = rigid_motion_acceleration(R, tw, twr, s, nl @ ud, nl @ udd)          # eq 14
-    w = elem.rhoA * elem.length * GAUSS_W[:, None] * (acc - gravity)         # (4, 2)
-    f_u = jnp.einsum("gi,gik->k", w @ R, nl)
-    return twist_forces(R, s, w), f_u
-
-
-def inertia_force_simplified(elem, R, tw, twr, u, ud, udd, gravity):
-    """The paper's simplified inertia (eq 19): first order in the elastic coordinates (u, u̇, ü),
-    the Taylor expansion of `inertia_force` about u = u̇ = ü = 0 by one jvp."""
-    zero = jnp.zeros_like(u)
-    f0, df = jax.jvp(lambda a, b, c: inertia_force(elem, R, tw, twr, a, b, c, gravity),
-                     (zero, zero, zero), (u, ud, udd))
-    return f0[0] + df[0], f0[1] + df[1]
-
-
-def elastic_force(elem, ue, ued, *, geometric: bool = True):
-    """∂U/∂u^e + Rayleigh damping force (6,) in link-frame nodal coordinates (−F of eq 24).
-
-    K_e and K_G are the Hessian of U (the tangent differentiates this force)."""
-    f = jax.grad(lambda u: strain_energy(elem.length, elem.EA, elem.EI, u, elem.angle,
-                                         geometric=geometric))(ue)
-    # Rayleigh damping β K₀ u̇ + α M₀ u̇ (linear stiffness, mass of the elastic motion)
-    _, bu, _, cv = _gauss_shape(elem.length)
-    c, s = jnp.cos(elem.angle), jnp.sin(elem.angle)
-    t3 = jnp.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    led = jnp.concatenate([t3 @ ued[:3], t3 @ ued[3:]])
-    k0 = elem.EA * elem.length * bu * (bu @ led) + elem.EI * elem.length * (
-        (GAUSS_W * (cv @ led)) @ cv)
-    k0 = jnp.concatenate([t3.T @ k0[:3], t3.T @ k0[3:]])
-    nl, _ = _link_shape(elem)
-    m0 = elem.rhoA * elem.length * jnp.einsum("g,gik,gi->k", GAUSS_W, nl, nl @ ued)
-    return f + elem.beta_k * k0 + elem.alpha_m * m0
-
-
 def section_resultants(elem, ue, xi, *, geometric: bool = True):
     """Axial force N [N], bending moment M [N m], membrane strain ε̄ [-], curvature κ [1/m] at ξ."""
     le = to_element_frame(elem.angle, ue)
@@ -192,10 +134,147 @@ def section_resultants(elem, ue, xi, *, geometric: bool = True):
     return elem.EA * eps, elem.EI * kappa, eps, kappa
 
 
-def _points(elem, R, u):
-    """Link-frame Gauss points s (4, 2) and their weights ρAℓw (4,)."""
-    nl, x0 = _link_shape(elem)
-    return x0 + nl @ u, elem.rhoA * elem.length * GAUSS_W
+class BeamConstants2D(eqx.Module):
+    """Per element, what the beam's forces need besides the state, computed once at pack
+    time (`element_constants`; leading element axis): the link-frame shape matrix
+    R^e N^e T^e at the 4 Gauss points N (…, 4, 2, 6) and the undeformed points X (…, 4, 2);
+    the quadrature weights times ρAℓ, W (…, 4) [kg]; the strain rows over the link-frame
+    nodal coordinates: axial bu (…, 6) [1/m], slope bv (…, 4, 6) [-, 1/m] and curvature
+    cv (…, 4, 6) [1/m², 1/m] at the Gauss points; EAℓ (…,) [N m], EIℓw_g (…, 4) [N m³]; the
+    Rayleigh damping matrix D = β K₀ + α M₀ (…, 6, 6) [N s/m …]."""
+
+    N: jax.Array
+    X: jax.Array
+    W: jax.Array
+    bu: jax.Array
+    bv: jax.Array
+    cv: jax.Array
+    EAl: jax.Array
+    EIlw: jax.Array
+    D: jax.Array
+
+
+def element_constants(data) -> BeamConstants2D:
+    """The `BeamConstants2D` of beam elements (data with any leading shape), with NumPy when
+    the data are plain arrays and jax.numpy when traced (`flexlink.arrays`)."""
+    xp = namespace(data.origin, data.length, data.angle, data.EA, data.EI, data.rhoA,
+                   data.alpha_m, data.beta_k)
+    L = xp.asarray(data.length, dtype=float)[..., None]            # (…, 1)
+    ang = xp.asarray(data.angle, dtype=float)
+    c, s = xp.cos(ang)[..., None, None], xp.sin(ang)[..., None, None]
+    xi = np.asarray((_GX + 1) / 2)                                  # (4,)
+    wg = np.asarray(_GW / 2)
+    z = 0.0 * L + 0.0 * xi                                          # (…, 4)
+    one = z + 1.0
+    # element-frame rows over (u1 v1 θ1 u2 v2 θ2): N (…, 4, 2, 6), slope, curvature
+    h = [1 - 3 * xi**2 + 2 * xi**3, L * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3,
+         L * (-(xi**2) + xi**3)]
+    n_u = xp.stack([one * (1 - xi), z, z, one * xi, z, z], -1)
+    n_v = xp.stack([z, one * h[0], h[1], z, one * h[2], h[3]], -1)
+    bv = xp.stack([z, one * (-6 * xi + 6 * xi**2), L * (1 - 4 * xi + 3 * xi**2), z,
+                   one * (6 * xi - 6 * xi**2), L * (-2 * xi + 3 * xi**2)], -1) / L[..., None]
+    cv = xp.stack([z, one * (-6 + 12 * xi), L * (-4 + 6 * xi), z, one * (6 - 12 * xi),
+                   L * (-2 + 6 * xi)], -1) / L[..., None] ** 2
+    bu = xp.stack([-one[..., 0], z[..., 0], z[..., 0], one[..., 0], z[..., 0], z[..., 0]],
+                  -1) / L
+    # link frame: u_e = T u_link (node by node), point = R^e (…)
+    t3 = xp.stack([xp.concatenate([c, s, 0 * c], -1), xp.concatenate([-s, c, 0 * c], -1),
+                   xp.concatenate([0 * c, 0 * c, 0 * c + 1], -1)], -2)[..., 0, :, :]
+    zz = 0 * t3
+    t6 = xp.concatenate([xp.concatenate([t3, zz], -1), xp.concatenate([zz, t3], -1)], -2)
+    rot = xp.concatenate([xp.concatenate([c, -s], -1), xp.concatenate([s, c], -1)], -2)
+    n_e = xp.stack([n_u, n_v], -2)                                   # (…, 4, 2, 6)
+    N = xp.einsum("...ij,...gjk,...kl->...gil", rot, n_e, t6)
+    bv = xp.einsum("...gk,...kl->...gl", bv, t6)
+    cv = xp.einsum("...gk,...kl->...gl", cv, t6)
+    bu = xp.einsum("...k,...kl->...l", bu, t6)
+    e1 = xp.concatenate([c, s], -1)[..., 0, :]                       # (…, 2)
+    X = xp.asarray(data.origin, dtype=float)[..., None, :] + (xi * L)[..., None] * e1[..., None, :]
+    W = (xp.asarray(data.rhoA, dtype=float)[..., None] * L) * wg
+    EAl = xp.asarray(data.EA, dtype=float) * L[..., 0]
+    EIlw = (xp.asarray(data.EI, dtype=float)[..., None] * L) * wg
+    m0 = xp.einsum("...g,...gik,...gil->...kl", W, N, N)
+    k0 = EAl[..., None, None] * bu[..., :, None] * bu[..., None, :] + xp.einsum(
+        "...g,...gk,...gl->...kl", EIlw, cv, cv)
+    D = (xp.asarray(data.beta_k, dtype=float)[..., None, None] * k0
+         + xp.asarray(data.alpha_m, dtype=float)[..., None, None] * m0)
+    return BeamConstants2D(N, X, W, bu, bv, cv, EAl, EIlw, D)
+
+
+def _sum4(x):
+    """x[0] + x[1] + x[2] + x[3] (the Gauss points), unrolled: no reduction."""
+    return x[0] + x[1] + x[2] + x[3]
+
+
+def _dot(a, b):
+    """Σ_k a[…, k] b[…, k] over the last axis (six nodal coordinates), unrolled."""
+    out = a[..., 0] * b[..., 0]
+    for i in range(1, a.shape[-1]):
+        out = out + a[..., i] * b[..., i]
+    return out
+
+
+def inertia_forces(k: BeamConstants2D, R, tw, twr, u, ud, udd, gravity):
+    """−(F* + F_gravity) of one element (eqs 13–17) from its constants: (f_tw (3,), f_u (6,)).
+
+    With s = X + N u the link-frame position of a centre-line point at a Gauss point, eq 14
+    reads R̈ = a + α × As + ω × (ω × As) + 2ω × Aṡ + A s̈; the partial velocities (eq 16) are
+    ∂Ṙ/∂v = I, ∂Ṙ/∂ω = −hat(As), ∂Ṙ/∂u̇ = A N, so F* is ∫ρA (∂Ṙ/∂ż)ᵀ (R̈ − g) dx by the
+    4-point Gauss rule (exact for the cubic element's degree-6 integrands)."""
+    d = R.shape[0]
+    s = k.X + mv(k.N, u)                                   # (4, 2)
+    sd, sdd = mv(k.N, ud), mv(k.N, udd)
+    r, rd, rdd = mv(R, s), mv(R, sd), mv(R, sdd)
+    w, al = tw[d:], twr[d:]
+    acc = twr[None, :d] + cross(al, r) + cross(w, cross(w, r)) + 2.0 * cross(w, rd) + rdd
+    F = k.W[:, None] * (acc - gravity)                     # (4, 2)
+    f_tw = jnp.concatenate([_sum4(F), _sum4(moment(r, F))])
+    Fl = mv(tr(R), F)                                      # link frame (4, 2)
+    f_u = _sum4(Fl[:, 0, None] * k.N[:, 0, :] + Fl[:, 1, None] * k.N[:, 1, :])
+    return f_tw, f_u
+
+
+def elastic_forces(k: BeamConstants2D, u, ud, *, geometric: bool = True):
+    """∂U/∂u (6,) in closed form, Bᵀσ: the axial force EAℓ ε̄ times ∂ε̄/∂u (ε̄ the
+    element-averaged Green–Lagrange membrane strain, eq 22) plus the bending moments at the
+    Gauss points times the curvature rows; plus the Rayleigh force D u̇."""
+    du = _dot(k.bu, u)
+    kap = _dot(k.cv, u[None, :])                           # (4,)
+    if geometric:
+        dv = _dot(k.bv, u[None, :])
+        wdv = GAUSS_WEIGHTS * dv
+        eps = du + 0.5 * du**2 + 0.5 * _sum4(wdv * dv)
+        deps = k.bu * (1.0 + du) + _sum4(wdv[:, None] * k.bv)
+    else:
+        eps, deps = du, k.bu
+    f = k.EAl * eps * deps + _sum4((k.EIlw * kap)[:, None] * k.cv)
+    return f + mv(k.D, ud)
+
+
+GAUSS_WEIGHTS = np.asarray(_GW / 2)
+
+
+def inertia_force(elem, R, tw, twr, u, ud, udd, gravity):
+    """`inertia_forces` of one element from its data (constants computed on the spot)."""
+    return inertia_forces(element_constants(elem), R, tw, twr, u, ud, udd, gravity)
+
+
+def elastic_force(elem, u, ud, *, geometric: bool = True):
+    """`elastic_forces` of one element from its data (constants computed on the spot)."""
+    return elastic_forces(element_constants(elem), u, ud, geometric=geometric)
+
+
+def beam_forces(k: BeamConstants2D, R, tw, twr, u, ud, udd, gravity, formulation):
+    """−(F* + F) of one moderate-rotation element from its constants (the family's
+    `forces`): inertia (linearized in (u, u̇, ü) for 'simplified', eq 19) plus elastic."""
+    if formulation == "simplified":
+        zero = jnp.zeros_like(u)
+        f0, df = jax.jvp(lambda a, b, c: inertia_forces(k, R, tw, twr, a, b, c, gravity),
+                         (zero, zero, zero), (u, ud, udd))
+        f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
+    else:
+        f_tw, f_u = inertia_forces(k, R, tw, twr, u, ud, udd, gravity)
+    return f_tw, f_u + elastic_forces(k, u, ud, geometric=formulation != "linear")
 
 
 class ModerateRotationBeam(LinkFamily):
@@ -236,23 +315,27 @@ class ModerateRotationBeam(LinkFamily):
         return beam_section_data(link, x_nodes, conn)
 
     def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
-        kern = inertia_force_simplified if formulation == "simplified" else inertia_force
-        f_tw, f_u = kern(data, R, tw, twr, u, ud, udd, gravity)
-        return f_tw, f_u + elastic_force(data, u, ud, geometric=formulation != "linear")
+        return beam_forces(element_constants(data), R, tw, twr, u, ud, udd, gravity,
+                           formulation)
+
+    def constants(self, data):
+        return element_constants(data)
+
+    def forces(self, data, const, R, tw, twr, u, ud, udd, gravity, formulation):
+        return beam_forces(const, R, tw, twr, u, ud, udd, gravity, formulation)
 
     def strain_energy(self, data, u, formulation):
         return strain_energy(data.length, data.EA, data.EI, u, data.angle,
                              geometric=formulation != "linear")
 
     def kinetic_energy(self, data, R, tw, u, ud):
-        s, w = _points(data, R, u)
-        nl, _ = _link_shape(data)
-        v = rigid_motion_velocity(R, tw, s, nl @ ud)
-        return 0.5 * jnp.sum(w * jnp.sum(v * v, axis=1))
+        k = element_constants(data)
+        v = rigid_motion_velocity(R, tw, k.X + mv(k.N, u), mv(k.N, ud))
+        return 0.5 * jnp.sum(k.W * jnp.sum(v * v, axis=1))
 
     def gravity_potential(self, data, R, p, u, gravity):
-        s, w = _points(data, R, u)
-        return -jnp.sum(w * ((p + s @ R.T) @ gravity))
+        k = element_constants(data)
+        return -jnp.sum(k.W * ((p + mv(R, k.X + mv(k.N, u))) @ gravity))
 
     def node_frame(self, x, u_node):
         return planar(x[0] + u_node[0], x[1] + u_node[1], u_node[2])

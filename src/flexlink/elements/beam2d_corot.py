@@ -34,7 +34,7 @@ from typing import ClassVar
 import jax
 import jax.numpy as jnp
 
-from ..frames import planar
+from ..frames import mv, planar, tr
 from .beam2d import GAUSS_W, GAUSS_XI, BeamElements2D, beam_section_data
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
@@ -52,7 +52,7 @@ def local_deformation(el, u):
     xb = el.origin + el.length * e1 + u[3:5]
     d = xb - xa
     alpha = _wrap(jnp.arctan2(d[1], d[0]) - el.angle)
-    return d, jnp.sqrt(d @ d), alpha, _wrap(u[2] - alpha), _wrap(u[5] - alpha)
+    return d, jnp.sqrt(d[0] * d[0] + d[1] * d[1]), alpha, _wrap(u[2] - alpha), _wrap(u[5] - alpha)
 
 
 def strain_energy(el, u, *, geometric: bool = True):
@@ -60,7 +60,7 @@ def strain_energy(el, u, *, geometric: bool = True):
     d, l, _, ta, tb = local_deformation(el, u)
     l0 = el.length
     if geometric:
-        eps = (d @ d - l0**2) / (2 * l0**2) + (2 * ta**2 - ta * tb + 2 * tb**2) / 30.0
+        eps = (l * l - l0**2) / (2 * l0**2) + (2 * ta**2 - ta * tb + 2 * tb**2) / 30.0
     else:
         eps = (l - l0) / l0
     return 0.5 * el.EA * l0 * eps**2 + 2.0 * el.EI / l0 * (ta**2 + ta * tb + tb**2)
@@ -89,7 +89,7 @@ def inertia_force(el, R, tw, twr, u, ud, udd, gravity):
     sdd = jax.jvp(lambda a, b: jax.jvp(pts, (a,), (b,))[1], (u, ud), (ud, udd))[1]
     acc = rigid_motion_acceleration(R, tw, twr, s, sd, sdd)
     w = el.rhoA * el.length * GAUSS_W[:, None] * (acc - gravity)
-    return twist_forces(R, s, w), jax.vjp(pts, u)[1](w @ R)[0]
+    return twist_forces(R, s, w), jax.vjp(pts, u)[1](mv(tr(R), w))[0]
 
 
 def elastic_force(el, u, ud, *, geometric: bool = True):

@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..arrays import namespace
-from ..frames import planar
+from ..frames import mv, planar, tr
 from .beam2d import ModerateRotationBeam
 from .family import (LinkFamily, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
@@ -82,10 +82,15 @@ def strains(el, u, *, geometric: bool = True):
     th = 0.5 * (u[2] + u[5])
     kappa = (u[5] - u[2]) / el.length
     if not geometric:
-        return e1 @ du, e2 @ du - th, kappa
+        return _d2(e1, du), _d2(e2, du) - th, kappa
     xp = e1 + du
     phi = el.angle + th
-    return 0.5 * (xp @ xp - 1.0), xp @ jnp.array([-jnp.sin(phi), jnp.cos(phi)]), kappa
+    return 0.5 * (_d2(xp, xp) - 1.0), _d2(xp, jnp.stack([-jnp.sin(phi), jnp.cos(phi)])), kappa
+
+
+def _d2(a, b):
+    """a · b of 2-vectors as a sum of products (fuses, where a `dot` is a library call)."""
+    return a[0] * b[0] + a[1] * b[1]
 
 
 def strain_energy(el, u, *, geometric: bool = True):
@@ -113,14 +118,14 @@ def inertia_force(el, R, tw, twr, u, ud, udd, gravity):
     """−(F* + F_gravity) of one element: (f_tw (3,), f_u (6,)), the centre line's mass and the
     sections' rotary inertia (eqs 13–17)."""
     n, nt, x0 = _gauss(el)
-    s = x0 + n @ u
-    acc = rigid_motion_acceleration(R, tw, twr, s, n @ ud, n @ udd)
+    s = x0 + mv(n, u)
+    acc = rigid_motion_acceleration(R, tw, twr, s, mv(n, ud), mv(n, udd))
     w = el.rhoA * el.length * GAUSS_W[:, None] * (acc - gravity)
     f_tw = twist_forces(R, s, w)
-    f_u = jnp.einsum("gi,gik->k", w @ R, n)
-    ang = twr[2] + nt @ udd                                 # section angular accelerations
+    f_u = jnp.sum(mv(tr(R), w)[:, :, None] * n, axis=(0, 1))
+    ang = twr[2] + mv(nt, udd)                              # section angular accelerations
     wr = el.rhoI * el.length * GAUSS_W * ang
-    return f_tw.at[2].add(jnp.sum(wr)), f_u + wr @ nt
+    return f_tw.at[2].add(jnp.sum(wr)), f_u + jnp.sum(wr[:, None] * nt, axis=0)
 
 
 def elastic_force(el, u, ud, *, geometric: bool = True):
@@ -129,8 +134,9 @@ def elastic_force(el, u, ud, *, geometric: bool = True):
     k0 = jax.jvp(jax.grad(lambda x: strain_energy(el, x, geometric=False)),
                  (jnp.zeros(6),), (ud,))[1]
     n, nt, _ = _gauss(el)
-    m0 = el.length * (el.rhoA * jnp.einsum("g,gik,gi->k", GAUSS_W, n, n @ ud)
-                      + el.rhoI * (GAUSS_W * (nt @ ud)) @ nt)
+    m0 = el.length * (el.rhoA * jnp.sum((GAUSS_W[:, None] * mv(n, ud))[:, :, None] * n,
+                                        axis=(0, 1))
+                      + el.rhoI * jnp.sum((GAUSS_W * mv(nt, ud))[:, None] * nt, axis=0))
     return f + el.beta_k * k0 + el.alpha_m * m0
 
 

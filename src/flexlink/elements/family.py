@@ -7,6 +7,14 @@ element axis) and gives the one-element kernels everything downstream needs:
 
 * `residual` — −(F* + F) of one element conjugate to the twist of its body frame and to its
   nodal coordinates (Kane's eqs 16–17 for the inertia forces, eqs 22–24 for the elastic ones);
+* `constants` and `forces` — the same residual in the form the stepping core runs (optional:
+  a family that supplies only `residual` works as it is): `constants(data)` computes, once
+  per parameter value at pack time, whatever does not depend on the state (shape functions
+  and their derivatives at the Gauss points, element rotations, the Rayleigh damping
+  matrix), traced like the data so that sweeps vmap it and sensitivities differentiate
+  through it; `forces(data, const, ...)` is the residual of one element from them, written
+  with small products that fuse (`frames.mm`, `frames.mv`) and internal forces in closed
+  form (Bᵀσ) instead of `grad` of the strain energy;
 * `strain_energy`, `kinetic_energy`, `gravity_potential` — energies [J];
 * `node_frame` — the link-frame pose of a deformed node (where joints attach);
 * `section_outputs` — named section results (forces, strains, stresses) for results files;
@@ -27,11 +35,10 @@ from __future__ import annotations
 import abc
 from typing import ClassVar
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..frames import Frame, cross, moment
+from ..frames import Frame, cross, moment, mv
 from ..programs import note_code
 
 
@@ -107,6 +114,19 @@ class LinkFamily(abc.ABC):
         """(f_tw (n_tw,), f_u (n_e_dof,)): −(F* + F) of one element conjugate to the body
         twist and to its nodal coordinates."""
 
+    def constants(self, data):
+        """The element constants of `forces` (a pytree of arrays with a leading element
+        axis, or None), from the family's Data: shape functions and their derivatives at the
+        Gauss points, section and inertia integrals. Computed from the traced Data at the
+        entry of every stored program, outside its loops (`flexlink.model.derived`), so they
+        follow the parameters (sweeps, gradients). Default: None."""
+        return None
+
+    def forces(self, data, const, R, tw, twr, u, ud, udd, gravity, formulation: str):
+        """`residual` of one element from its data and its `constants` (one element of
+        each): (f_tw (n_tw,), f_u (n_e_dof,)). Default: `residual`."""
+        return self.residual(data, R, tw, twr, u, ud, udd, gravity, formulation)
+
     @abc.abstractmethod
     def strain_energy(self, data, u, formulation: str):
         """Strain energy of one element [J]."""
@@ -160,25 +180,21 @@ def rigid_motion_acceleration(R, tw, twr, s, sd, sdd):
     rate twr = (a, α) (eq 14):  a + α × Rs + ω × (ω × Rs) + 2 ω × R ṡ + R s̈."""
     d = R.shape[0]
     w, al = tw[d:], twr[d:]
-    r = s @ R.T
-    rd = sd @ R.T
-    return (twr[None, :d] + jax.vmap(lambda x: cross(al, x))(r)
-            + jax.vmap(lambda x: cross(w, cross(w, x)))(r)
-            + 2.0 * jax.vmap(lambda x: cross(w, x))(rd) + sdd @ R.T)
+    r, rd = mv(R, s), mv(R, sd)
+    return (twr[..., :d] + cross(al, r) + cross(w, cross(w, r)) + 2.0 * cross(w, rd)
+            + mv(R, sdd))
 
 
 def rigid_motion_velocity(R, tw, s, sd):
     """Ground-frame velocity v + ω × Rs + R ṡ of link-frame points s (…, d) moving with link
     velocity sd in a body frame with rotation R and twist tw = (v, ω)."""
     d = R.shape[0]
-    r = s @ R.T
-    return tw[None, :d] + jax.vmap(lambda x: cross(tw[d:], x))(r) + sd @ R.T
+    return tw[..., :d] + cross(tw[d:], mv(R, s)) + mv(R, sd)
 
 
 def twist_forces(R, s, weighted):
     """Forces conjugate to the body twist of point loads `weighted` (…, d) acting at link-frame
     points s (…, d): (Σ f, Σ Rs × f) as one (n_tw,) vector (Kane's partial velocities
     ∂Ṙ/∂v = I, ∂Ṙ/∂ω = −hat(Rs))."""
-    r = s @ R.T
     return jnp.concatenate([jnp.sum(weighted, axis=0),
-                            jnp.sum(jax.vmap(moment)(r, weighted), axis=0)])
+                            jnp.sum(moment(mv(R, s), weighted), axis=0)])

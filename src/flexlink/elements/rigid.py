@@ -11,7 +11,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ..frames import cross, moment
+from ..frames import cross, mm, moment, mv, tr
 
 
 class RigidBodies(eqx.Module):
@@ -26,7 +26,7 @@ class RigidBodies(eqx.Module):
 
 def _centre(R, tw, com):
     d = R.shape[0]
-    r = R @ com
+    r = mv(R, com)
     return r, tw[:d] + cross(tw[d:], r)
 
 
@@ -36,14 +36,14 @@ def body_residual(mass, inertia, com, R, tw, twr, gravity):
     J α in the plane, r_c × m(a_c − g) + I_0 α + ω × (I_0 ω) with I_0 = R J Rᵀ in space
     (eq 17's spatial form: the rate of the angular momentum about the centre of mass)."""
     d = R.shape[0]
-    r = R @ com
+    r = mv(R, com)
     w, al = tw[d:], twr[d:]
     acc = twr[:d] + cross(al, r) + cross(w, cross(w, r))
     f = mass * (acc - gravity)
     if d == 2:
         return jnp.concatenate([f, moment(r, f) + inertia * al])
-    i0 = R @ inertia @ R.T
-    return jnp.concatenate([f, moment(r, f) + i0 @ al + jnp.cross(w, i0 @ w)])
+    i0 = mm(mm(R, inertia), tr(R))
+    return jnp.concatenate([f, moment(r, f) + mv(i0, al) + cross(w, mv(i0, w))])
 
 
 def body_kinetic_energy(mass, inertia, com, R, tw):

@@ -19,8 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..kane.equations import constrained_residual, with_prescribed
-from ..linalg.small_dots import fuse_small_dots
+from ..kane.equations import constrained_residual, expand, prescribed_motion
 from ..model.model import Model
 from .linear_solvers import SOLVERS, factor_matrix, solver_layout
 from .newton import Group, Tolerance
@@ -108,12 +107,13 @@ class GeneralizedAlpha(eqx.Module):
         cK = h**2 * beta * (1 - af) / (1 - am)
         cC = h * gamma * (1 - af) / (1 - am)
 
+        # the drives at the end of the step, once per step (not per Newton iteration)
+        th, thd, thdd = prescribed_motion(model, t1)
+
         def full(x):
             qdd1 = x[:nf]
-            q1 = st.q.at[free].set(q_pred + cK * qdd1)
-            qd1 = st.qd.at[free].set(qd_pred + cC * qdd1)
-            qdd_full = st.qdd.at[free].set(qdd1)
-            return with_prescribed(model, t1, q1, qd1, qdd_full)
+            return (expand(model, q_pred + cK * qdd1, th), expand(model, qd_pred + cC * qdd1, thd),
+                    expand(model, qdd1, thdd))
 
         def residual(x):
             q1, qd1, qdd1 = full(x)
@@ -123,9 +123,13 @@ class GeneralizedAlpha(eqx.Module):
             q1, qd1, qdd1 = full(x)
             return factor_matrix(model, lay, q1, qd1, qdd1, x[nf:], t1, cK, cC, 1.0)
 
+        x_n = jnp.concatenate([qddf, st.lam])
+
         def finish(x):
             q1, qd1, qdd1 = full(x)
-            return State(t1, q1, qd1, qdd1, base_a + (1 - af) / (1 - am) * x[:nf], x[nf:])
+            rate = None if st.rate is None else (x - x_n) / h
+            return State(t1, q1, qd1, qdd1, base_a + (1 - af) / (1 - am) * x[:nf], x[nf:],
+                         rate)
 
         # positions q = q_pred + c_K q̈, velocities q̇ = q̇_pred + c_C q̈, accelerations q̈ and
         # multipliers, each relative to its own magnitude (Newton's module doc). Newton errors
@@ -142,7 +146,7 @@ class GeneralizedAlpha(eqx.Module):
                         self.rtol_acceleration),
                   Group(nf, nf + nc, 1.0, 0.0, lam_floor, self.rtol_force))
         test = Tolerance(self.atol, self.rtol, nf, cK, q_pred, nf, cK, groups)
-        # small matrix products as fused multiply-sums (flexlink.linalg.small_dots): here, so
-        # that single runs, batches and differentiable runs all evaluate the same arithmetic
-        return StepEquations(fuse_small_dots(residual), fuse_small_dots(factor), finish, full,
-                             jnp.concatenate([qddf, st.lam]), test, t1)
+        # Newton starts from the unknowns extrapolated linearly over the step (the last step's
+        # rate of change): one iteration fewer than from x_n on smooth runs
+        x0 = x_n if st.rate is None else x_n + h * jax.lax.stop_gradient(st.rate)
+        return StepEquations(residual, factor, finish, full, x0, test, t1)

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..arrays import device_array
 from ..kane.constraints import joint_block_ratio
+from ..model.derived import with_derived
 from ..model.model import Model
 from ..programs import batch_options, stored
 from .adjoint import NoAdjoint
@@ -67,43 +68,54 @@ def advance_blocks(model: Model, integ, carry: Carry, h, n_active, n_blocks: int
     are skipped. Returns (carry, (t, q, q̇, q̈, λ, Newton iterations, steps completed in
     sub-steps) per block)."""
 
-    def one(c, i):
-        def advance(c):
-            st, mat, code, it, rn, level = adjoint.advance(model, integ, c.st, h, c.mat,
-                                                           axis_name)
-            if lock_check:
-                ratio = joint_block_ratio(model, jax.lax.stop_gradient(st.q))
-                code = jnp.where((code == OK) & (ratio < LOCK_RATIO), LOCKED, code)
-            bad = code != OK
+    def advance(c):
+        st, mat, code, it, rn, level = adjoint.advance(model, integ, c.st, h, c.mat, axis_name)
+        if lock_check:
+            ratio = joint_block_ratio(model, jax.lax.stop_gradient(st.q))
+            code = jnp.where((code == OK) & (ratio < LOCK_RATIO), LOCKED, code)
+        bad = code != OK
+        if lock_check:   # a locked step is undone (a failed one already returns c.st)
             st = jax.tree_util.tree_map(lambda a, b: jnp.where(bad, a, b), c.st, st)
-            return Carry(st, mat, code, jnp.where(bad, c.st.t + h, c.fail_t),
-                         jnp.where(bad, rn, c.fail_res), jnp.where(bad, it, c.fail_it)), \
-                (it, (level > 0) & ~bad)
-
-        def frozen(c):
-            return c, (jnp.asarray(0), jnp.asarray(False))
-
-        def live(c):
-            return jax.lax.cond(c.code == OK, advance, frozen, c)
-
-        # two conds: under vmap (batches) the per-variant one becomes a select, while the
-        # unbatched step count still skips the steps past n_active
-        return jax.lax.cond(i < n_active, live, frozen, c)
+        return Carry(st, mat, code, jnp.where(bad, c.st.t + h, c.fail_t),
+                     jnp.where(bad, rn, c.fail_res), jnp.where(bad, it, c.fail_it)), \
+            (it, (level > 0) & ~bad)
 
     if isinstance(save_every, (int, np.integer)):
+        # static counts (differentiable runs: reverse mode needs scans, not while loops)
+        def one(c, i):
+            def frozen(c):
+                return c, (jnp.asarray(0), jnp.asarray(False))
+
+            def live(c):
+                return jax.lax.cond(c.code == OK, advance, frozen, c)
+
+            # two conds: under vmap (batches) the per-variant one becomes a select, while
+            # the unbatched step count still skips the steps past n_active
+            return jax.lax.cond(i < n_active, live, frozen, c)
+
         def steps(c, b):
             c, (its, sub) = jax.lax.scan(one, c, b * save_every + jnp.arange(save_every))
             return c, jnp.sum(its), jnp.sum(sub)
     else:
-        # a traced save_every (forward runs): one compiled program for every save_every; a
-        # fori_loop with a traced count is a while_loop, so not for reverse-mode runs
+        # a traced save_every (forward runs): one compiled program for every save_every and
+        # run length. The steps of a block are a while loop that runs while steps remain
+        # and the run has not failed (under vmap, while any variant has not): no
+        # conditional per step, whose identity branch copies the whole carry
         def steps(c, b):
-            def body(k, acc):
-                c, its, sub = acc
-                c, (i, s) = one(c, b * save_every + k)
-                return c, its + i.astype(its.dtype), sub + s.astype(sub.dtype)
-            return jax.lax.fori_loop(0, save_every, body,
-                                     (c, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32)))
+            n_here = jnp.clip(n_active - b * save_every, 0, save_every)
+
+            def cond(acc):
+                return (acc[0] < n_here) & (acc[1].code == OK)
+
+            def body(acc):
+                k, c, its, sub = acc
+                c, (i, s) = advance(c)
+                return k + 1, c, its + i.astype(its.dtype), sub + s.astype(sub.dtype)
+
+            _, c, its, sub = jax.lax.while_loop(
+                cond, body, (jnp.zeros((), jnp.int32), c, jnp.zeros((), jnp.int32),
+                             jnp.zeros((), jnp.int32)))
+            return c, its, sub
 
     def block(c, b):
         c, its, sub = steps(c, b)
@@ -130,7 +142,7 @@ def run_chunk(model: Model, integ, carry: Carry, h, n_active, n_blocks: int, sav
                               lock_check)
 
     def one(p, c):
-        m = Model(top=model.top, p=p, names=model.names)
+        m = with_derived(Model(top=model.top, p=p, names=model.names))
         return advance_blocks(m, integ, c, h, n_active, n_blocks, save_every, lock_check,
                               axis_name="variant")
 
@@ -143,8 +155,9 @@ def initial(model: Model, integ, t0, q0, qd0, batched: bool = False) -> State:
     lay = integ.layout(model)
     if not batched:
         return initial_state(model, t0, q0, qd0, lay)
-    return jax.vmap(lambda p, a, b: initial_state(Model(top=model.top, p=p, names=model.names),
-                                                  t0, a, b, lay))(model.p, q0, qd0)
+    return jax.vmap(lambda p, a, b: initial_state(
+        with_derived(Model(top=model.top, p=p, names=model.names)), t0, a, b, lay))(
+            model.p, q0, qd0)
 
 
 class Run(NamedTuple):
@@ -230,6 +243,7 @@ def trajectory(model: Model, integ, st0: State, dt, n_steps: int, *, save_every:
     """A whole run as one pure jax function (jit, vmap, jvp; grad with `ImplicitAdjoint`).
 
     Returns (carry, (t, q, q̇, q̈, λ) with the initial state first, each (n_s, ...))."""
+    model = with_derived(model)          # the constants the steps read, once, outside the loop
     carry = start_carry(model, integ, st0)
     carry, out = advance_blocks(model, integ, carry, jnp.asarray(dt, dtype=float),
                                 jnp.asarray(n_steps), n_steps // save_every, save_every,

@@ -11,13 +11,15 @@ from ..kane.constraints import constraint_acceleration, constraint_jacobian
 from ..kane.equations import with_prescribed
 from ..kane.residual import residual
 from ..model.model import Model
-from ..linalg.small_dots import fuse_small_dots
 from .linear_solvers import factor_matrix, solve_matrix
 
 
 class State(NamedTuple):
     """Integrator state: time t [s]; full coordinates q, q̇, q̈ (n_full,); the integrator's
-    pseudo-acceleration a (n_free,) (generalized-α's a); multipliers λ (n_c,)."""
+    pseudo-acceleration a (n_free,) (generalized-α's a); multipliers λ (n_c,); rate (n_free +
+    n_c,) the rate of change of the step unknowns (q̈_free, λ) over the last step, from which
+    the next step's Newton iteration starts by linear extrapolation (None: no history, as
+    at the start of a run)."""
 
     t: jax.Array
     q: jax.Array
@@ -25,15 +27,10 @@ class State(NamedTuple):
     qdd: jax.Array
     a: jax.Array
     lam: jax.Array
+    rate: jax.Array | None = None
 
 
 def initial_state(model: Model, t0, q0, qd0, lay=None) -> State:
-    """Consistent initial accelerations q̈0 and multipliers λ0 for given (q0, q̇0)
-    (`_initial_state`, its small products fused: `flexlink.linalg.small_dots`)."""
-    return fuse_small_dots(_initial_state)(model, t0, q0, qd0, lay)
-
-
-def _initial_state(model: Model, t0, q0, qd0, lay=None) -> State:
     """Consistent initial accelerations q̈0 and multipliers λ0 for given (q0, q̇0) (full vectors,
     loops already closed): [[M, Γᵀ], [Γ, 0]] [q̈; λ] = [−r(q0, q̇0, 0); −g̈(q̈ = 0)], solved with
     the linear solver of `lay` (None: dense). Returns a `State` with a = q̈0."""
@@ -56,4 +53,5 @@ def _initial_state(model: Model, t0, q0, qd0, lay=None) -> State:
         fac = factor_matrix(model, lay, q0, qd0, qdd0, jnp.zeros(nc), t0, 0.0, 0.0, 1.0)
         x = solve_matrix(lay, fac, rhs)
     qdd0 = qdd0.at[free].set(x[:nf])
-    return State(jnp.asarray(t0, dtype=float), q0, qd0, qdd0, x[:nf], x[nf:])
+    return State(jnp.asarray(t0, dtype=float), q0, qd0, qdd0, x[:nf], x[nf:],
+                 jnp.zeros(nf + nc))

@@ -48,36 +48,37 @@ def step_with_retry(model: Model, integ, st: State, h, mat: Matrix,
     Returns (state, matrix, code, iterations, residual norm, level, xs): level k = the attempt
     that completed (2^k sub-steps of h/2^k); xs (2^max_halvings, n_x) the converged unknowns of
     its sub-steps (when `record`; else an empty array). After sub-steps the matrix is marked
-    invalid for the next full step (it belongs to h/2^k). A failed step returns `st`."""
+    invalid for the next full step (it belongs to h/2^k). A failed step returns `st`.
+
+    One while loop takes one (sub-)step per iteration: a sub-step that fails restarts the
+    step from `st` at the next level, so the common step is one iteration of one loop with
+    one traced copy of the step."""
     lay = integ.layout(model)
     n_rec = 2 ** integ.max_halvings if record else 0
     xs0 = jnp.zeros((n_rec, unknowns(model)))
 
-    def level(c):
-        k, _, m, _, its, _, xs = c
-        n = 2 ** k
-        hs = h / n
-        # a fresh iteration matrix for sub-steps (a different h invalidates it anyway)
-        m = jax.lax.cond(k == 0, lambda: m, lambda: m._replace(h=jnp.zeros_like(m.h)))
+    def body(c):
+        k, i, s, m, _, its, _, xs = c
+        hs = h / 2 ** k
+        s2, m2, cd2, it2, r2, x = step(model, integ, s, hs, m, lay, axis_name)
+        ok = cd2 == OK
+        if record:
+            xs = xs.at[i].set(x)
+        last = k >= integ.max_halvings
+        # failed: the next level from the start (a fresh matrix: it belongs to another h),
+        # or, at the last level, stop with the failure
+        k_new = jnp.where(ok | last, k, k + 1)
+        i_new = jnp.where(ok, i + 1, jnp.where(last, 2 ** k, 0))
+        s_new = _where(ok, s2, st)
+        m2 = m2._replace(h=jnp.where(ok, m2.h, 0.0))
+        return (k_new, i_new, s_new, m2, cd2, its + it2, r2, xs)
 
-        def sub(i, cc):
-            s, mm, cd, it_sum, r, xb = cc
-            s2, m2, cd2, it2, r2, x = step(model, integ, s, hs, mm, lay, axis_name)
-            bad = (cd != OK) | (cd2 != OK)
-            if record:
-                xb = xb.at[i].set(x)
-            return (_where(bad, s, s2), m2, jnp.maximum(cd, cd2), it_sum + it2, r2, xb)
+    def cond(c):
+        k, i = c[0], c[1]
+        return i < 2 ** k
 
-        s, m, cd, it_k, r, xs = jax.lax.fori_loop(0, n, sub,
-                                                  (st, m, jnp.asarray(OK), 0, 0.0, xs))
-        return k + 1, s, m, cd, its + it_k, r, xs
-
-    def lcond(c):
-        return (c[0] == 0) | ((c[3] != OK) & (c[0] <= integ.max_halvings))
-
-    init = (jnp.asarray(0), st, mat, jnp.asarray(NOT_CONVERGED), jnp.asarray(0),
+    init = (jnp.asarray(0), jnp.asarray(0), st, mat, jnp.asarray(OK), jnp.asarray(0),
             jnp.asarray(0.0), xs0)
-    k, s, m, cd, its, r, xs = jax.lax.while_loop(lcond, level, init)
-    m = m._replace(h=jnp.where(k == 1, m.h, 0.0))
-    return s, m, cd, its, r, k - 1, xs
-
+    k, _, s, m, cd, its, r, xs = jax.lax.while_loop(cond, body, init)
+    m = m._replace(h=jnp.where(k == 0, m.h, 0.0))
+    return s, m, cd, its, r, k, xs

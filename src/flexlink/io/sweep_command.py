@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..distributed import plan_sweep, sweep_file
+from ..distributed import auto_workers, check_workers, plan_sweep, sweep_file
 from ..errors import FlexlinkValidityWarning, ModelError, Problem
 from ..integrators.codes import describe
 from .netcdf import write_results
@@ -109,10 +109,26 @@ def parse_sweep_items(params: Sequence[str] = (), values: Sequence[str] = ()) ->
 
 
 # --- the command line (`flexlink sweep`) ------------------------------------------------------
+def _workers(value) -> int | str | None:
+    """--workers as given: None, "auto" or a positive integer (ModelError otherwise)."""
+    if value is None or isinstance(value, int):
+        check_workers(value)
+        return value
+    text = str(value).strip().lower()
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        n = text
+    check_workers(n)
+    return n
+
+
 def run_sweep_command(console, model_file, params: Sequence[str] = (),
                       values: Sequence[str] = (), *, grid: str = "product", output=None,
                       batch_size: int = 64, t_end: float | None = None,
-                      scheduler: str | None = None, workers: int | None = None,
+                      scheduler: str | None = None, workers: int | str | None = "auto",
                       quiet: bool = False, strict: bool = False) -> int:
     """What `flexlink sweep` does: parse the items, run `sweep_file` with a rich progress bar
     counting finished variants, write the Dataset atomically (`write_results`) and print a
@@ -133,19 +149,24 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
         print_problems(console, path, exc.problems)
         return EXIT_INPUT
     try:
+        workers = _workers(workers)
         plan = plan_sweep(path, sweep_params, grid=grid, t_end=t_end, batch_size=batch_size)
-        if workers is not None and workers < 1:
-            raise ModelError([Problem("--workers", f"must be ≥ 1, got {workers}",
-                                      "give a positive number of worker processes")])
-        if workers is not None and scheduler is not None:
+        if workers not in (None, "auto") and scheduler is not None:
             raise ModelError([Problem("--scheduler/--workers", "give only one of them",
                                       "connect to a scheduler OR start local workers")])
     except ModelError as exc:
         print_problems(console, path, exc.problems)
         return EXIT_INPUT
     n_var = plan.n_variants
+    auto = workers == "auto"
+    if scheduler is not None:
+        workers = None
+    elif auto:
+        workers = auto_workers(plan)
     where = (f"scheduler {scheduler}" if scheduler else
              f"{workers} local worker processes" if workers else "in-process")
+    if auto and scheduler is None:
+        where += " (--workers auto)"
     console.print(f"[bold]sweep[/bold] of {path}: {n_var} variants of "
                   f"{', '.join(sweep_params)} ({grid}), chunks of {batch_size}, {where}")
     stats: dict = {}

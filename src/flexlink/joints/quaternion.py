@@ -61,7 +61,7 @@ class SphericalJoint(SpatialJoint):
 
     @staticmethod
     def coordinate_constraint(c):
-        return 0.5 * (c @ c - 1.0)[None]
+        return 0.5 * (jnp.sum(c * c) - 1.0)[None]
 
 
 class FreeJoint(SpatialJoint):
@@ -97,7 +97,7 @@ class FreeJoint(SpatialJoint):
 
     @staticmethod
     def coordinate_constraint(c):
-        return 0.5 * (c[3:7] @ c[3:7] - 1.0)[None]
+        return 0.5 * (jnp.sum(c[3:7] * c[3:7]) - 1.0)[None]
 
 
 for _cls in (SphericalJoint, FreeJoint):

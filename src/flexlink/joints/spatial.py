@@ -21,7 +21,7 @@ from typing import ClassVar, Literal, Union
 import jax.numpy as jnp
 from pydantic import model_validator
 
-from ..frames import Frame, compose, inverse, rot_x, rot_y, rot_z, rpy, spatial, vee, z_to
+from ..frames import Frame, compose, inverse, mm, rot_x, rot_y, rot_z, rpy, spatial, tr, vee, z_to
 from ..items import Drive
 from ..keys import key
 from . import JointType, register_joint
@@ -102,23 +102,28 @@ class SpatialJoint(JointType):
         return a_p, spatial(child_point, rpy(*self.child_rpy) @ ra)
 
 
+def _dot(a, b):
+    """a · b of 3-vectors, as a sum of products (fuses; a `dot` would be a library call)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
 def _z(f: Frame, k: int = 2):
     return f.R[:, k]
 
 
 def _axis_rows(a: Frame, b: Frame):
     """The child's z axis stays on the parent's: (x_a · z_b, y_a · z_b)."""
-    return jnp.stack([_z(a, 0) @ _z(b), _z(a, 1) @ _z(b)])
+    return jnp.stack([_dot(_z(a, 0), _z(b)), _dot(_z(a, 1), _z(b))])
 
 
 def _lateral(a: Frame, b: Frame):
     """The child origin stays on the parent's z axis: (x_a · d, y_a · d)."""
     d = b.p - a.p
-    return jnp.stack([_z(a, 0) @ d, _z(a, 1) @ d])
+    return jnp.stack([_dot(_z(a, 0), d), _dot(_z(a, 1), d)])
 
 
 def _same_orientation(a: Frame, b: Frame):
-    return vee(a.R.T @ b.R)
+    return vee(mm(tr(a.R), b.R))
 
 
 class _Axial(SpatialJoint):
@@ -238,11 +243,11 @@ class UniversalJoint(SpatialJoint):
 
     @staticmethod
     def transform(prm, c):
-        return spatial(jnp.zeros(3), rot_x(c[0]) @ rot_y(c[1]))
+        return spatial(jnp.zeros(3), mm(rot_x(c[0]), rot_y(c[1])))
 
     @staticmethod
     def constraint(a, b, prm):
-        return jnp.concatenate([b.p - a.p, (_z(a, 0) @ _z(b, 1))[None]])
+        return jnp.concatenate([b.p - a.p, _dot(_z(a, 0), _z(b, 1))[None]])
 
 
 class PlanarJoint(SpatialJoint):
@@ -274,7 +279,7 @@ class PlanarJoint(SpatialJoint):
 
     @staticmethod
     def constraint(a, b, prm):
-        return jnp.concatenate([(_z(a) @ (b.p - a.p))[None], _axis_rows(a, b)])
+        return jnp.concatenate([_dot(_z(a), b.p - a.p)[None], _axis_rows(a, b)])
 
 
 class WeldJoint(SpatialJoint):

@@ -34,7 +34,7 @@ def controlled_coords(model: Model) -> np.ndarray:
 def controller_values(model: Model, q, qd, t):
     """The controllers' generalized forces (n_cc,) [N m or N], one per controlled coordinate
     in the order of `controlled_coords` (module doc)."""
-    from .residual import local_forces, project
+    from .residual import inertia_residual
 
     top, prm = model.top, model.p
     cols = controlled_coords(model)
@@ -44,7 +44,7 @@ def controller_values(model: Model, q, qd, t):
     th, thd, thdd = (jnp.stack([r[k] for r in ref]) for k in range(3))
     e, ed = th - q[cols], thd - qd[cols]
     el = _elastic(model)
-    q_r, qd_r = q.at[el].set(0.0), qd.at[el].set(0.0)
+    q_r, qd_r = (q.at[el].set(0.0), qd.at[el].set(0.0)) if el.size else (q, qd)
     laws = np.asarray([ct.law for ct in top.controllers for _ in ct.coords])
     out = jnp.zeros(cols.size)
     ct = laws == "computed_torque"
@@ -53,11 +53,11 @@ def controller_values(model: Model, q, qd, t):
         for c, d in zip(top.prescribed, prm.drives):
             a = a.at[c].set(d(t)[2])
         a = a.at[cols[ct]].set((thdd + prm.ctl_kd * ed + prm.ctl_kp * e)[ct])
-        tau = project(model, q_r, *local_forces(model, q_r, qd_r, a))
+        tau = inertia_residual(model, q_r, qd_r, a)
         out = jnp.where(ct, tau[cols], out)
     if (~ct).any():
         z = jnp.zeros(top.n_full)
-        g = project(model, q_r, *local_forces(model, q_r, z, z))
+        g = inertia_residual(model, q_r, z, z)
         out = jnp.where(ct, out, prm.ctl_kp * e + prm.ctl_kd * ed + g[cols])
     return out
 

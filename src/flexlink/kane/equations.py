@@ -14,8 +14,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..model.model import Model
-from .constraints import constraint_jacobian, constraints
-from .residual import residual, tangent
+from .chain import chain_pass, chain_plan, constraint_function
+from .constraints import constraints
+from .residual import residual_and_constraints, tangent_columns
 
 
 def prescribed_motion(model: Model, t):
@@ -36,6 +37,25 @@ def with_prescribed(model: Model, t, q, qd, qdd):
     return q.at[pres].set(th), qd.at[pres].set(thd), qdd.at[pres].set(thdd)
 
 
+def expansion(model: Model) -> np.ndarray:
+    """Per coordinate of q_full, its position in concat(free values, prescribed values): the
+    static gather that builds a full vector from the free coordinates and the drives (a
+    gather fuses with its neighbours where the scatter of `.at[free].set` does not)."""
+    top = model.top
+    if len(top.free) + len(top.prescribed) != top.n_full:
+        raise ValueError("expansion: every coordinate must be free or prescribed")
+    out = np.zeros(top.n_full, dtype=np.int32)
+    out[np.asarray(top.free, dtype=np.int32)] = np.arange(len(top.free))
+    out[np.asarray(top.prescribed, dtype=np.int32)] = len(top.free) + np.arange(
+        len(top.prescribed))
+    return out
+
+
+def expand(model: Model, free_values, prescribed_values):
+    """The full vector (n_full,) with the given free and prescribed values."""
+    return jnp.concatenate([free_values, prescribed_values])[expansion(model)]
+
+
 def _glam(model: Model, lam):
     """q ↦ Γ(q)ᵀ λ (n_full,), by one reverse pass of g."""
     def f(x):
@@ -46,11 +66,24 @@ def _glam(model: Model, lam):
 def constrained_residual(model: Model, q, qd, qdd, lam, t, cK):
     """Residual (n_free + n_c,) of the constrained equations (module doc) at the state."""
     free = np.asarray(model.top.free, dtype=np.int32)
-    r = residual(model, q, qd, qdd, t)
+    r, g = residual_and_constraints(model, q, qd, qdd, lam, t)
     if not model.top.n_constraints:
         return r[free]
-    r = r + _glam(model, lam)(q)
-    return jnp.concatenate([r[free], constraints(model, q) / cK])
+    return jnp.concatenate([r[free], g / cK])
+
+
+def constraint_hessian(model: Model, q, lam):
+    """(∂(Γᵀλ)/∂q_c (n_c, n_c), Γ (n_cons, n_c)) on the chain coordinates (Γᵀλ depends on
+    them only), from the constraint function of the chain pass."""
+    plan = chain_plan(model.top)
+    cols = np.asarray(plan.cols, dtype=np.int32)
+    g = constraint_function(model)
+
+    def glam(x):
+        G = jax.jacfwd(g)(x)
+        return jnp.sum(G * lam[:, None], axis=0), G
+
+    return jax.jacfwd(glam, has_aux=True)(q[cols])
 
 
 def iteration_matrix(model: Model, q, qd, qdd, lam, t, cK, cC, cM):
@@ -58,12 +91,16 @@ def iteration_matrix(model: Model, q, qd, qdd, lam, t, cK, cC, cM):
     (module doc) at the state, from the element-level tangent."""
     free = np.asarray(model.top.free, dtype=np.int32)
     nc = model.top.n_constraints
-    s = tangent(model, q, qd, qdd, t, cK, cC, cM)[free]
     if not nc:
-        return s
-    gam = constraint_jacobian(model, q)
-    s = s + cK * jax.jacfwd(_glam(model, lam))(q)[free][:, free]
-    gf = gam[:, free]
+        return tangent_columns(model, q, qd, qdd, t, cK, cC, cM, free)[0][free]
+    s = tangent_columns(model, q, qd, qdd, t, cK, cC, cM, free, lam=lam)[0][free]
+    plan = chain_plan(model.top)
+    G = chain_pass(model, q, qd, qdd, twists=False).G
+    pos = {c: i for i, c in enumerate(free)}
+    cols = np.asarray(plan.cols, dtype=np.int32)
+    at = np.asarray([k for k, c in enumerate(cols) if c in pos], dtype=np.int32)
+    fc = np.asarray([pos[c] for c in cols[at]], dtype=np.int32)
+    gf = jnp.zeros((nc, free.size)).at[:, fc].set(G[:, at])
     return jnp.block([[s, gf.T], [gf, jnp.zeros((nc, nc))]])
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..frames import Frame, compose
+from ..frames import Frame, compose, mm, mv, tr
 from ..model.model import Model
 from .kinematics import body_frame_list, nodal_vectors, node_frame
 
@@ -22,7 +22,7 @@ def _place_pose(model: Model, frames, nodes, body: int, node, point) -> Frame:
     base = Frame(jnp.eye(d), jnp.zeros(d), jnp.asarray(0.0)) if body < 0 else frames[body]
     if node is not None:
         return compose(base, node_frame(model, nodes, node))
-    return Frame(base.R, base.p + base.R @ point, base.angle)
+    return Frame(base.R, base.p + mv(base.R, point), base.angle)
 
 
 def measures(model: Model, q):
@@ -39,8 +39,8 @@ def measures(model: Model, q):
         b = _place_pose(model, frames, nodes, fe.body_b[i], fe.node_b[i], model.p.fe_point_b[i])
         d = b.p - a.p
         if kind == "bushing":
-            rel = a.R.T @ b.R
-            out.append(jnp.concatenate([a.R.T @ d, jnp.arctan2(rel[1, 0], rel[0, 0])[None]]))
+            rel = mm(tr(a.R), b.R)
+            out.append(jnp.concatenate([mv(tr(a.R), d), jnp.arctan2(rel[1, 0], rel[0, 0])[None]]))
         else:
             # a smooth norm (its derivative at L = 0 is 0 instead of NaN)
             out.append(jnp.sqrt(jnp.sum(d * d) + 1e-300)[None])

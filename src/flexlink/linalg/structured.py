@@ -33,8 +33,7 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
 
-from ..kane.constraints import constraints
-from ..kane.kinematics import body_frames, rotation_variation
+from ..kane.chain import chain_pass, chain_plan
 from ..kane.residual import tangent_columns
 from ..model.model import Model, NodeRef
 from . import blocktri
@@ -216,18 +215,15 @@ def structured_matrix(model: Model, lay: Layout, q, qd, qdd, lam, t, cK, cC, cM
     nc, n_tw = top.n_constraints, top.n_twist
     R = np.asarray(lay.border_full, dtype=np.int32)
     mq, m, ns = R.size, lay.m, lay.n_slots
-    s_r, eus = tangent_columns(model, q, qd, qdd, t, cK, cC, cM, R)      # (n_full, mq)
-    zr = jnp.zeros(mq)
+    s_r, eus = tangent_columns(model, q, qd, qdd, t, cK, cC, cM, R,
+                               lam=lam if nc else None)                 # (n_full, mq)
     g_r = jnp.zeros((nc, mq))
     if nc:
-        def along(d):
-            return q.at[R].add(d)
-
-        def glam(x):
-            return jax.vjp(lambda y: constraints(model, y), x)[1](lam)[0]
-
-        g_r = jax.jacfwd(lambda d: constraints(model, along(d)))(zr)
-        s_r = s_r + cK * jax.jacfwd(lambda d: glam(along(d)))(zr)
+        plan = chain_plan(top)
+        G = chain_pass(model, q, qd, qdd, twists=False).G                 # (nc, n_c)
+        pos = {c: i for i, c in enumerate(plan.cols)}
+        at = np.asarray([k for k, c in enumerate(R) if c in pos], dtype=np.int32)
+        g_r = g_r.at[:, at].set(G[:, np.asarray([pos[c] for c in R[at]], dtype=np.int32)])
     slot = np.asarray(lay.band_slot, dtype=np.int32)
     B = jnp.zeros((ns, m)).at[slot, :mq].set(s_r[np.asarray(lay.band_full, dtype=np.int32)])
     W = jnp.zeros((m, m)).at[:mq, :mq].set(s_r[R])
@@ -255,13 +251,12 @@ def structured_matrix(model: Model, lay: Layout, q, qd, qdd, lam, t, cK, cC, cM
             rowmap = np.asarray([pos_r.get(d, mq) for d in ft.node_dofs], dtype=np.int32)
             x_nod = x_nod.at[rowmap[edofs][:, :, None], colslot[:, None, :]].add(
                 eu[:, n_tw:, :])
-        f0 = body_frames(model, q)
-
-        def pose(d):
-            fr = body_frames(model, q.at[R].add(d))
-            return jnp.concatenate([fr.p, rotation_variation(f0, fr)], axis=-1)
-
-        j_p = jax.jacfwd(pose)(zr)                                           # (n_b, n_tw, mq)
+        # the twist Jacobian of the bodies on the border columns (all chain coordinates)
+        cs = chain_pass(model, q, qd, qdd, twists=False)
+        plan = chain_plan(top)
+        pos = {c: i for i, c in enumerate(plan.cols)}
+        jcols = np.asarray([pos.get(c, plan.n_c) for c in R], dtype=np.int32)
+        j_p = jnp.concatenate([cs.J, jnp.zeros(cs.J.shape[:2] + (1,))], axis=2)[:, :, jcols]
         c_q = jnp.einsum("bir,bic->rc", j_p, x_tw[:, :, :ns]) + x_nod[:mq, :ns]
         C = C.at[:mq].set(c_q * np.asarray(lay.active, dtype=float)[None, :])
     return StructuredMatrix(D, L, U, B, C, W)

@@ -241,6 +241,9 @@ class Params(eqx.Module):
     ctl_kp: jax.Array = None     # (n_cc,) controller gains per controlled coordinate
     ctl_kd: jax.Array = None     # (n_cc,)
     ctl_targets: tuple = ()      # one DriveFunction per controlled coordinate
+    # derived constants (`model.derived`): empty after pack, filled at a program's entry
+    element_constants: tuple = ()  # per family: its `LinkFamily.constants` (or None)
+    chain: Any = None            # `model.chain_plan.ChainConstants` of the chain pass
 
 
 class Model(eqx.Module):
@@ -256,3 +259,9 @@ class Model(eqx.Module):
     @property
     def formulation(self) -> str:
         return self.top.formulation
+
+    def program_entry(self) -> "Model":
+        """This model with its derived constants computed from its parameters
+        (`flexlink.model.derived.with_derived`): what a stored program runs on."""
+        from .derived import with_derived
+        return with_derived(self)

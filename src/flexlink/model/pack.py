@@ -128,13 +128,13 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
         fe_force.append(getattr(it, "force", 0.0))
     ctl = [items[c.name] for c in top.controllers]
     gains = [x.gains() for x in ctl]
+    pframe, cframe = _stack_frames(xp, pframes, top.dim), _stack_frames(xp, cframes, top.dim)
+    jparam = _f(jparams).reshape(-1, JOINT_PARAMS)
     return Params(
         ctl_kp=_f([k for kp, _ in gains for k in kp]), ctl_kd=_f([k for _, kd in gains for k in kd]),
         ctl_targets=tuple(law.function() for x in ctl for law in x.targets),
         elements=tuple(elements), node_pos=tuple(node_pos), rigid=rb,
-        parent_frame=_stack_frames(xp, pframes, top.dim),
-        child_frame=_stack_frames(xp, cframes, top.dim),
-        joint_param=_f(jparams).reshape(-1, JOINT_PARAMS),
+        parent_frame=pframe, child_frame=cframe, joint_param=jparam,
         drives=tuple(drives[n].function() for n in plan.drives), gravity=_f(mech.gravity),
         q0=q0, qd0=qd0,
         jl_stiffness=_f([x.stiffness for x in jl]), jl_torque=_f([x.torque for x in jl]), jl_damping=_f([x.damping for x in jl]),

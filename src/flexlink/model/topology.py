@@ -19,6 +19,7 @@ from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, Rig
 from ..forces import ForceElement
 from .controllers import plan_controllers, plan_limits, plan_tool_frames
 from .visual_checks import check_visuals
+from .finite_checks import finite_values
 from .force_plan import force_element_values, plan_force_elements
 from .link_checks import link_values
 from .model import BodyTop, FamilyTop, JointTop, LinkTop, LoadTop, Topology
@@ -264,6 +265,7 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
     problems: list[Problem] = []
     if validate:
         check_values(mech, formulation, problems)
+        finite_values(mech, problems)
     dim = dimension_problems(mech, problems)
     n_value_problems = len(problems)
     rigid = mech.of_type(RigidBody)
