@@ -233,3 +233,19 @@ def z_to(axis):
 def spatial(p, R) -> Frame:
     """The spatial frame with origin p (3,) [m] and rotation R (3, 3)."""
     return Frame(jnp.asarray(R, dtype=float), jnp.asarray(p, dtype=float), None)
+
+
+def rotation_vector(theta):
+    """The rotation matrix exp(hat(θ)) of a rotation vector θ (…, 3) [rad] (Rodrigues:
+    I + sin|θ|/|θ| hat(θ) + (1 − cos|θ|)/|θ|² hat(θ)²), smooth at θ = 0 (its Taylor series
+    there, with exact derivatives) and exact about a coordinate axis: (0, 0, θ) gives
+    R_z(θ), the planar rotation."""
+    th = jnp.asarray(theta)
+    a2 = th[..., 0] ** 2 + th[..., 1] ** 2 + th[..., 2] ** 2
+    small = a2 < 1e-8
+    safe = jnp.where(small, 1.0, a2)
+    a = jnp.sqrt(safe)
+    c1 = jnp.where(small, 1.0 - a2 / 6.0 + a2**2 / 120.0, jnp.sin(a) / a)
+    c2 = jnp.where(small, 0.5 - a2 / 24.0 + a2**2 / 720.0, (1.0 - jnp.cos(a)) / safe)
+    k = hat(th)
+    return jnp.eye(3) + c1[..., None, None] * k + c2[..., None, None] * mm(k, k)

@@ -138,24 +138,65 @@ class ElasticLink(Item):
                                        "yield strength: the stress monitor warns when a fibre "
                                        "stress exceeds it (needs A, I and fibre_distance, or "
                                        "diameter)")
+    # --- spatial sections (models with dim = 3: docs/concepts.md "Elastic links in space") ---
+    Iy: float | None = key(None, unit="m⁴", allowed="> 0 (spatial links)", doc="second moment "
+                           "∫z² dA of the section about its y axis (bending in the link's x–z "
+                           "plane); in space I sets Iy = Iz")
+    Iz: float | None = key(None, unit="m⁴", allowed="> 0 (spatial links)", doc="second moment "
+                           "∫y² dA of the section about its z axis (bending in the link's x–y "
+                           "plane, the plane of a planar model)")
+    J: float | None = key(None, unit="m⁴", allowed="> 0 (spatial links)", doc="Saint-Venant "
+                          "torsion constant of the section (GJ = G J; a circle's or tube's "
+                          "polar moment)")
+    EIy: float | None = key(None, unit="N m²", allowed="> 0 (spatial links)", doc="bending "
+                            "stiffness about the section's y axis, given directly instead of E "
+                            "and Iy")
+    EIz: float | None = key(None, unit="N m²", allowed="> 0 (spatial links)", doc="bending "
+                            "stiffness about the section's z axis, given directly instead of E "
+                            "and Iz")
+    GJ: float | None = key(None, unit="N m²", allowed="> 0 (spatial links)", doc="torsional "
+                           "stiffness, given directly instead of G (or nu) and J")
+    G: float | None = key(None, unit="Pa", allowed="> 0; not with nu", doc="shear modulus")
+    nu: float | None = key(None, unit="-", allowed="-1 < nu < 0.5; not with G",
+                           doc="Poisson's ratio: G = E / (2 (1 + nu))")
+    polar_mass_moment: float | None = key(None, unit="kg m", allowed="> 0 (spatial links)",
+                                          doc="the section's mass moment of inertia about the "
+                                          "beam axis per length ρ(Iy + Iz), instead of density")
+    wall: float | None = key(None, unit="m", allowed="> 0, less than half the diameter "
+                             "(or width and height)", doc="wall thickness: with diameter a "
+                             "circular tube, with width and height a box section")
+    width: float | None = key(None, unit="m", allowed="> 0", doc="section "
+                              "size along its y axis of a rectangle or box (with height)")
+    height: float | None = key(None, unit="m", allowed="> 0", doc="section "
+                               "size along its z axis of a rectangle or box (with width)")
+
+    def shape(self):
+        """The `flexlink.elements.sections.Section` of the shape keys, or None."""
+        from .elements.sections import of_link
+        return of_link(self)
 
     def area(self):
-        """Section area A [m²]: A, or πd²/4 from the diameter (None if neither is given)."""
+        """Section area A [m²]: A, or that of the shape (a circle of the diameter, a tube
+        with a wall, ...; None if neither is given)."""
         if self.A is not None:
             return self.A
-        return None if self.diameter is None else 3.141592653589793 * self.diameter**2 / 4
+        sh = self.shape()
+        return None if sh is None else sh.A
 
     def second_moment(self):
-        """Second moment of area I [m⁴]: I, or πd⁴/64 from the diameter (None if neither)."""
+        """Second moment of area I [m⁴] of planar bending: I, or the shape's Iz (None)."""
         if self.I is not None:
             return self.I
-        return None if self.diameter is None else 3.141592653589793 * self.diameter**4 / 64
+        sh = self.shape()
+        return None if sh is None else sh.Iz
 
     def fibre(self):
-        """Extreme fibre distance c [m]: fibre_distance, or d/2 from the diameter (or None)."""
+        """Extreme fibre distance c [m] of planar bending: fibre_distance, or the shape's
+        (d/2 of a circle or tube; None)."""
         if self.fibre_distance is not None:
             return self.fibre_distance
-        return None if self.diameter is None else self.diameter / 2
+        sh = self.shape()
+        return None if sh is None else sh.cy
 
     def section(self) -> dict[str, float | None]:
         """Resolved EA [N], EI [N m²], ρA [kg/m] (None where not determinable)."""
@@ -167,6 +208,16 @@ class ElasticLink(Item):
         rho_a = self.mass_per_length if self.mass_per_length is not None else (
             self.density * a if self.density is not None and a is not None else None)
         return {"EA": ea, "EI": ei, "rhoA": rho_a}
+
+    def shear_modulus(self):
+        """G [Pa]: G, or E / (2 (1 + nu)) (None if neither can be formed)."""
+        from .elements.sections import shear_modulus
+        return shear_modulus(self)
+
+    def section3d(self) -> dict[str, float | None]:
+        """The spatial section (`flexlink.elements.sections.spatial_section`)."""
+        from .elements.sections import spatial_section
+        return spatial_section(self)
 
 
 class JointDrive(Item):
@@ -265,11 +316,16 @@ class PointLoad(Item):
     in the ground frame (`frame='ground'`) or following the body/node (`frame='body'`)."""
 
     body: str = key(unit="", doc="the rigid body or elastic link the force acts on")
-    at: At = key((0.0, 0.0), unit="m", doc="where it acts: a point [x, y] of a rigid body "
-                 "(body frame) or a point name; on an elastic link a node: 'root', 'tip', "
-                 "'mid' or 'node K'")
-    force: Point = key((0.0, 0.0), unit="N", default_text="required",
-                       doc="the force [fx, fy], in the frame given by `frame`")
+    at: Union[At, Point3] = key((0.0, 0.0), unit="m", doc="where it acts: a point [x, y] "
+                                "([x, y, z] in space) of a rigid body (body frame) or a point "
+                                "name; on an elastic link a node: 'root', 'tip', 'mid' or "
+                                "'node K'")
+    force: Union[Point, Point3] = key((0.0, 0.0), unit="N", default_text="required (or moment)",
+                                      doc="the force [fx, fy] ([fx, fy, fz] in space), in the "
+                                      "frame given by `frame`")
+    moment: Union[float, Point3, None] = key(None, unit="N m", doc="a point moment at the same "
+                                             "place: one number (about z) in the plane, [mx, "
+                                             "my, mz] in space, in the frame given by `frame`")
     fn: Callable[[Any], Any] | None = None
     frame: Literal["ground", "body"] = key("ground", unit="", doc="'ground': the force "
                                            "keeps its direction in the ground frame; 'body': "
@@ -278,9 +334,10 @@ class PointLoad(Item):
 
     @model_validator(mode="after")
     def _force_given(self):
-        if self.fn is None and "force" not in self.model_fields_set:
-            raise ValueError("the load has no force: give force = [fx, fy] [N] (or, in "
-                             "Python, fn(t) → (fx, fy))")
+        if (self.fn is None and "force" not in self.model_fields_set
+                and self.moment is None):
+            raise ValueError("the load has no force: give force = [fx, fy] [N] ([fx, fy, "
+                             "fz] in space), a moment, or, in Python, fn(t) → the force")
         return self
 
 

@@ -76,6 +76,11 @@ class LinkFamily(abc.ABC):
     damping_fields: ClassVar[tuple[str, ...]] = ("alpha_m", "beta_k")
     description: ClassVar[str] = ""
     Data: ClassVar[type]
+    #: the dimension of the mechanisms the family meshes links of (2 planar, 3 spatial)
+    dim: ClassVar[int] = 2
+    #: of a spatial family: the planar family it restricts to exactly in the plane (a link
+    #: with `beam = planar_twin` in a spatial model is meshed with this family)
+    planar_twin: ClassVar[str | None] = None
 
     def __repr__(self) -> str:
         # a family is its class (and any instance data): the stable text that keys the
@@ -172,6 +177,24 @@ def family(name: str) -> LinkFamily:
         return FAMILIES[name]
     except KeyError:
         raise KeyError(f"no element family {name!r}; known: {', '.join(FAMILIES)}") from None
+
+
+def family_for(beam: str, dim: int) -> LinkFamily | None:
+    """The registered family that meshes a link with `ElasticLink.beam = beam` in a mechanism
+    of dimension `dim`: the family of that name if it is of that dimension, in space else the
+    spatial family whose `planar_twin` is `beam`; None if there is none."""
+    fam = FAMILIES.get(beam)
+    if fam is not None and fam.dim == dim:
+        return fam
+    if dim == 3 and fam is not None:
+        return next((f for f in FAMILIES.values() if f.dim == 3 and f.planar_twin == beam),
+                    None)
+    return None
+
+
+def families_of(dim: int) -> list[str]:
+    """The `beam` names a link in a mechanism of dimension `dim` may give."""
+    return [n for n in FAMILIES if family_for(n, dim) is not None]
 
 
 def rigid_motion_acceleration(R, tw, twr, s, sd, sdd):

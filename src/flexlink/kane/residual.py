@@ -171,6 +171,17 @@ def joint_load_values(model: Model, q, qd, t) -> list:
     return out
 
 
+def point_moment_force(model: Model, q, body: int, node, m, follower: bool):
+    """Generalized force (n_full,) of a point moment m ((1,) plane, (3,) space) [N m] on a
+    body or link node: Q = (∂ω/∂q̇)ᵀ m. With ω = vee(Ṙ Rᵀ) and Ṙ Rᵀ skew,
+    m · ω = ½ ⟨hat(m) R, Ṙ⟩, so Q is the vjp of the place rotation R(q) with ½ hat(m) R;
+    a follower moment (`frame = 'body'`) is m in the place frame, R m in the ground."""
+    R0 = place_frame(model, q, body, node)
+    mg = R0 @ m if follower and m.shape[0] == 3 else m
+    cot = 0.5 * hat(mg) @ R0
+    return jax.vjp(lambda x: place_frame(model, x, body, node), q)[1](cot)[0]
+
+
 def has_applied(model: Model) -> bool:
     """Whether the model has any applied force besides inertia, gravity and elasticity."""
     top = model.top
@@ -198,6 +209,8 @@ def applied_force(model: Model, q, qd, t):
         if follower:
             force = place_frame(model, q, b, node) @ force
         out = out + jax.vjp(pos, q)[1](force)[0]
+        if top.loads.point_moment[i]:
+            out = out + point_moment_force(model, q, b, node, prm.pl_moment[i], follower)
     out = out + controller_force(model, q, qd, t)
     return out + force_elements.generalized_force(model, q, qd, t)
 

@@ -125,6 +125,7 @@ class LoadTop:
     point_fns: tuple[Callable | None, ...]
     point_follower: tuple[bool, ...]
     joint_names: tuple[str, ...] = ()
+    point_moment: tuple[bool, ...] = ()   # per point load: whether it has a moment
 
 
 @dataclass(frozen=True)
@@ -241,6 +242,7 @@ class Params(eqx.Module):
     ctl_kp: jax.Array = None     # (n_cc,) controller gains per controlled coordinate
     ctl_kd: jax.Array = None     # (n_cc,)
     ctl_targets: tuple = ()      # one DriveFunction per controlled coordinate
+    pl_moment: jax.Array = None  # (n_pl, 1 or 3) point moments [N m] (zeros where none)
     # derived constants (`model.derived`): empty after pack, filled at a program's entry
     element_constants: tuple = ()  # per family: its `LinkFamily.constants` (or None)
     chain: Any = None            # `model.chain_plan.ChainConstants` of the chain pass

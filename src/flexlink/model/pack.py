@@ -36,10 +36,19 @@ def _point(mech: Mechanism, body: str, at, place: Place):
     """Body-frame coordinates (x, y) of a place (the item's `at`, a named point, or the node
     frame origin (0, 0) of a link node)."""
     if place.kind == "link":
-        return (0.0, 0.0)
+        return (0.0,) * len(at) if not isinstance(at, str) else (0.0,) * mech.dim
     if place.point is not None:
         return tuple(mech.item(body).points[place.point])
+    if not any(at):            # the default origin (0, 0) in a model of either dimension
+        return (0.0,) * mech.dim
     return tuple(at)
+
+
+def _moment(m, dim: int) -> tuple:
+    """A point load's moment as (1,) in the plane or (3,) in space (zeros where none)."""
+    if m is None:
+        return (0.0,) * (1 if dim == 2 else 3)
+    return (m,) if isinstance(m, (int, float)) else tuple(m)
 
 
 def pack(mech: Mechanism, top: Topology, plan: Plan) -> Params:
@@ -70,7 +79,7 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
                 continue
             lk = items[lt.name]
             xi, conn = fam.mesh(lt.n_elem)
-            x = xp.stack([lk.length * _f(xi), xp.zeros(xi.size)], axis=1)
+            x = xp.stack([lk.length * _f(xi)] + [xp.zeros(xi.size)] * (top.dim - 1), axis=1)
             datas.append(fam.element_data(lk, x, conn))
             xs.append(x)
         elements.append(_concat(datas))
@@ -143,6 +152,7 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
         jl_targets=tuple(x.target.function() for x in jl if x.target is not None),
         pl_force=_f([x.force for x in pl]).reshape(-1, top.dim),
         pl_point=_f(pl_pt).reshape(-1, top.dim),
+        pl_moment=_f([_moment(x.moment, top.dim) for x in pl]).reshape(-1, top.n_twist - top.dim),
         fe_point_a=_f(fe_a).reshape(-1, top.dim), fe_point_b=_f(fe_b).reshape(-1, top.dim),
         fe_stiffness=_f(fe_k).reshape(-1, 3), fe_damping=_f(fe_c).reshape(-1, 3),
         fe_rest=_f(fe_rest).reshape(-1, 3), fe_force=_f(fe_force),

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import Problem
 from ..forces import ForceElement
-from ..spec import ElasticLink, JointType, Mechanism, PointLoad, RigidBody
+from ..spec import JointType, Mechanism, PointLoad, RigidBody
 
 
 def inertia_problem(inertia) -> str | None:
@@ -75,13 +75,29 @@ def dimension_problems(mech: Mechanism, problems: list[Problem]) -> int:
             if why is not None:
                 problems.append(Problem(b.name, why, "give the inertia tensor about the centre "
                                         "of mass in the body frame, kg m²"))
+    for pl in mech.of_type(PointLoad):
+        if "force" in pl.model_fields_set and len(pl.force) != dim:
+            problems.append(Problem(pl.name, f"force needs {dim} components in {space}, got "
+                                    f"{pl.force!r}", f"give the force as {dim} numbers in N"))
+        if not isinstance(pl.at, str) and "at" in pl.model_fields_set and len(pl.at) != dim:
+            problems.append(Problem(pl.name, f"at needs {dim} coordinates in {space}, got "
+                                    f"{pl.at!r}", f"give {dim} numbers in m, or a point name"))
+        if pl.moment is not None:
+            scalar = isinstance(pl.moment, (int, float))
+            if dim == 2 and not scalar:
+                problems.append(Problem(pl.name, "a planar point moment is one number (about "
+                                        f"the plane's normal), got {pl.moment!r}",
+                                        "give the moment in N m"))
+            if dim == 3 and (scalar or len(pl.moment) != 3):
+                problems.append(Problem(pl.name, f"a spatial point moment needs 3 components, "
+                                        f"got {pl.moment!r}", "give [mx, my, mz] in N m"))
     if dim == 3:
         for it in mech.items:
-            if isinstance(it, (ElasticLink, PointLoad, ForceElement)):
+            if isinstance(it, ForceElement):
                 kind = type(it).__name__
                 problems.append(Problem(it.name, f"{kind} is not yet supported in space "
-                                        "(spatial models take rigid bodies, spatial joint "
-                                        "types, joint drives and joint loads)",
+                                        "(spatial models take rigid bodies, elastic links, "
+                                        "spatial joint types, drives, joint and point loads)",
                                         "model it planar, or leave it out of the spatial "
                                         "model"))
     return dim

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..elements.family import FAMILIES
+from ..elements.family import FAMILIES, family_for
 from ..errors import ModelError, Problem
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
 from ..forces import ForceElement
@@ -79,7 +79,7 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
             problems.append(Problem(b.name, f"inertia must be ≥ 0, got {b.inertia}",
                                     "give the centroidal moment of inertia in kg m²"))
     for link in mech.of_type(ElasticLink):
-        link_values(link, problems)
+        link_values(link, problems, mech.dim if mech.dim in (2, 3) else 2)
     for it in mech.items:
         for law in (getattr(it, "drive", None), getattr(it, "law", None),
                     getattr(it, "target", None)):
@@ -106,8 +106,8 @@ def resolve_place(mech, body_name, at, problems, item, side) -> Place | None:
     """The `Place` of `at` on a body (problems appended when it does not exist)."""
     if body_name == "ground":
         if isinstance(at, str):
-            problems.append(Problem(item, f"{side} 'ground' takes a point (x, y), got {at!r}",
-                                    "give the ground point as two numbers in m"))
+            problems.append(Problem(item, f"{side} 'ground' takes a point, got {at!r}",
+                                    "give the ground point as coordinates in m"))
             return None
         return Place("ground")
     try:
@@ -129,7 +129,7 @@ def resolve_place(mech, body_name, at, problems, item, side) -> Place | None:
                                         f"'node K' with 0 ≤ K ≤ {n_int}"))
                 return None
             return Place("link", node)
-        if tuple(at) == (0.0, 0.0):
+        if not any(at):                  # the default (0, 0[, 0]): the root node
             return Place("link", 0)
         problems.append(Problem(item, f"{side}_at on elastic link {body_name!r} must name a "
                                 f"node, got {at!r}", "use 'root', 'tip', 'mid' or 'node K'"))
@@ -151,6 +151,13 @@ def link_intervals(link: ElasticLink) -> int:
     n_el = link.elements if isinstance(link.elements, int) and link.elements >= 1 else 1
     fam = FAMILIES.get(link.beam)
     return n_el * ((fam.nodes_per_element - 1) if fam is not None else 1)
+
+
+def link_family(link: ElasticLink, dim: int) -> str:
+    """The registered family name that meshes `link` in a mechanism of dimension `dim`
+    (`family_for`: in space the spatial twin of a planar family name)."""
+    fam = family_for(link.beam, dim)
+    return link.beam if fam is None else fam.name
 
 
 def _drives(mech, joints, problems):
@@ -219,16 +226,17 @@ def _check_structure(mech, joints, tree, cut, placed, bodies, drives, problems):
 
 def _mesh(mech, links, body_index, formulation):
     """Link tops, family tops and the elastic coordinate names, numbered from `n0`."""
-    fam_names = list(dict.fromkeys(lk.beam for lk in links))
+    names = {lk.name: link_family(lk, mech.dim) for lk in links}
+    fam_names = list(dict.fromkeys(names.values()))
     link_tops, per_fam = [], {f: {"nodes": 0, "elems": [], "body": [], "links": []}
                               for f in fam_names}
     for lk in links:
-        fam = FAMILIES[lk.beam]
+        fam = FAMILIES[names[lk.name]]
         n_el = lk.elements if isinstance(lk.elements, int) and lk.elements >= 1 else 1
         _, conn = fam.mesh(n_el)
         n_nodes = int(conn.max()) + 1
-        pf = per_fam[lk.beam]
-        link_tops.append(LinkTop(lk.name, body_index[lk.name], fam_names.index(lk.beam),
+        pf = per_fam[names[lk.name]]
+        link_tops.append(LinkTop(lk.name, body_index[lk.name], fam_names.index(names[lk.name]),
                                  pf["nodes"], n_nodes, len(pf["elems"]), n_el, lk.reference))
         pf["elems"].extend(tuple(int(x) + pf["nodes"] for x in row) for row in conn)
         pf["body"].extend([body_index[lk.name]] * n_el)
@@ -275,7 +283,8 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
     drives = _drives(mech, joints, problems)
     tree, cut, placed = _spanning_tree(joints, body_items)
     _check_structure(mech, joints, tree, cut, placed, body_items, drives, problems)
-    if any(lk.beam not in FAMILIES for lk in links) or len(problems) > n_value_problems:
+    if (any(family_for(lk.beam, dim) is None for lk in links)
+            or len(problems) > n_value_problems):
         raise ModelError(problems)   # the structure is broken: numbering cannot go on
 
     order = [j.child for j in tree]
@@ -368,7 +377,8 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
                     tuple(jl.target is not None for jl in jl_items),
                     tuple(pl_body), tuple(pl_node), tuple(pl.fn for pl in pl_items),
                     tuple(pl.frame == "body" for pl in pl_items),
-                    tuple(jl.name for jl in jl_items))
+                    tuple(jl.name for jl in jl_items),
+                    tuple(pl.moment is not None for pl in pl_items))
     top = Topology(mech.name, formulation, dim, n_full, free, prescribed, tuple(coord_names),
                    bodies, tuple(link_tops), fam_tops, tuple(jtops), tuple(range(len(tree))),
                    tuple(range(len(tree), len(all_joints))),
