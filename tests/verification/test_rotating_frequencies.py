@@ -1,4 +1,4 @@
-"""Chordwise frequencies of a spinning cantilever (rotating_cantilever_frequencies.toml)."""
+"""Chordwise and flapwise frequencies of a spinning cantilever (rotating_cantilever_frequencies.toml)."""
 import numpy as np
 import pytest
 
@@ -9,11 +9,13 @@ from flexlink.library import spinning_beam
 CASE = load_case("rotating_cantilever_frequencies")
 
 
-def test_chordwise_frequencies_within_tolerance_for_all_gamma():
+def test_chordwise_and_flapwise_frequencies_within_tolerance_for_all_gamma():
+    """Chordwise: the planar spinning beam; flapwise (out of the plane of rotation): the same
+    beam in space with the spatial twin family, both to the file's 0.2 % at every gamma."""
     rec = run_case("rotating_cantilever_frequencies", elements=16)
     tol = CASE["reference"]["tolerance_relative"]
-    assert rec["chord1_max_rel_error"] < tol
-    assert rec["chord2_max_rel_error"] < tol
+    for key in ("chord1", "chord2", "flap1", "flap2"):
+        assert rec[f"{key}_max_rel_error"] < tol, key
 
 
 def test_without_geometric_stiffening_first_chordwise_mode_goes_imaginary():

@@ -131,9 +131,7 @@ def test_element_in_its_plane_is_its_planar_twin(formulation):
 def test_element_forces_are_the_gradients_of_its_energies():
     """Internal forces = ∂U/∂u (closed form against autodiff of the strain energy); the
     inertia forces at rest = M ü with M the Hessian of the kinetic energy (translation and
-    the twist's rotary inertia); and under a general 3D body motion the gyroscopic body torque
-    is what Boltzmann–Hamel gives for T (checked through the power balance
-    f · (tw, u̇) = dT/dt for an element with frozen nodal motion)."""
+    the twist's rotary inertia)."""
     _, d3 = _elements()
     k = beam3d.element_constants(d3)
     fam = beam3d.MODERATE_ROTATION_3D
@@ -147,6 +145,47 @@ def test_element_forces_are_the_gradients_of_its_energies():
     H = jax.hessian(lambda v: fam.kinetic_energy(d3, np.eye(3), np.zeros(6), z, v))(z)
     np.testing.assert_allclose(M, H, atol=1e-15)
     assert M[3, 3] > 0 and M[9, 9] > 0          # the twist has its rotary inertia
+
+
+def test_inertia_forces_do_the_power_of_the_kinetic_energy_in_a_general_3d_motion():
+    """Along a smooth 3D body motion (R(t) of three turning angles, p(t), u(t)) the inertia
+    forces' power f · (tw, u̇) equals dT/dt (Euler's theorem for T quadratic in the speeds):
+    the twist's rotary inertia and its gyroscopic body torque are consistent with T."""
+    import jax.numpy as jnp
+
+    from flexlink.frames import rot_x, rot_y, rot_z, vee
+    _, d3 = _elements()
+    k = beam3d.element_constants(d3)
+    fam = beam3d.MODERATE_ROTATION_3D
+    rng = np.random.default_rng(3)
+    a, cu = rng.normal(size=(3, 2)), rng.normal(size=(3, 12)) * 1e-2
+
+    def R_of(t):
+        return (rot_z(a[0, 0] * t + a[0, 1] * t**2) @ rot_y(a[1, 0] * t + a[1, 1] * t**2)
+                @ rot_x(a[2, 0] * t + a[2, 1] * t**2))
+
+    def p_of(t):
+        return jnp.array([0.1 * t, -0.2 * t**2, 0.3 * t**3])
+
+    def u_of(t):
+        return cu[0] + cu[1] * t + cu[2] * t**2
+
+    def rate(f, t):
+        return jax.jvp(f, (t,), (1.0,))[1]
+
+    def tw_of(t):
+        R, Rd = jax.jvp(R_of, (t,), (1.0,))
+        return jnp.concatenate([rate(p_of, t), vee(Rd @ R.T)])
+
+    def T_of(t):
+        return fam.kinetic_energy(d3, R_of(t), tw_of(t), u_of(t), rate(u_of, t))
+
+    for t in (0.0, 0.37, 1.3):
+        tw, twr = tw_of(t), rate(tw_of, t)
+        ud, udd = rate(u_of, t), rate(lambda s: rate(u_of, s), t)
+        f_tw, f_u = beam3d.inertia_forces(k, R_of(t), tw, twr, u_of(t), ud, udd, np.zeros(3))
+        dT = rate(T_of, t)
+        assert float(f_tw @ tw + f_u @ ud) == pytest.approx(float(dT), rel=1e-12, abs=1e-14)
 
 
 def _spatial_spin_up(elements=8):

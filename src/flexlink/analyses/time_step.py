@@ -52,7 +52,9 @@ def _element_matrix_program(fam, data, formulation: str):
     def one(el):
         z = jnp.zeros(n)
         K = jax.hessian(lambda u: fam.strain_energy(el, u, formulation))(z)
-        M = jax.hessian(lambda ud: fam.kinetic_energy(el, jnp.eye(2), jnp.zeros(3), z, ud))(z)
+        d = fam.dim
+        M = jax.hessian(lambda ud: fam.kinetic_energy(el, jnp.eye(d), jnp.zeros(3 * (d - 1)),
+                                                      z, ud))(z)
         return K, M
 
     return jax.vmap(one)(data)

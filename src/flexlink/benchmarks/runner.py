@@ -167,6 +167,25 @@ def _spin_up(case, params, drive, own, elements, dt, formulation, integrator):
     return rec
 
 
+def _flapwise(L, params, rhoA, EI, speed, n_el, formulation):
+    """The flapwise (out of the plane of rotation) frequencies [rad/s] of the spinning beam
+    built in space (`spinning_beam(dim=3)`), linearized about its steady state with the
+    gyroscopic terms: the modes whose largest nodal displacement is along z."""
+    from ..analyses.modes import modes
+    from ..library.basic import spinning_beam
+
+    model = spinning_beam(length=L, EA=params["axial_stiffness_EA"], EI=EI,
+                          mass_per_length=rhoA, speed=speed, elements=n_el,
+                          dim=3).compile(formulation=formulation)
+    res = modes(model, 0.0, gyroscopic=True)
+    names = model.top.coord_names
+    iy = [i for i, n in enumerate(names) if n.endswith(".uy")]
+    iz = [i for i, n in enumerate(names) if n.endswith(".uz")]
+    shapes = np.abs(np.asarray(res.shapes))
+    f = np.asarray(res.frequencies)
+    return [f[k] for k in range(f.size) if shapes[iz, k].max() > shapes[iy, k].max()]
+
+
 def _rotating(case, params, drive, own, elements, dt, formulation, integrator):
     from ..analyses.modes import modes
     from ..library.basic import spinning_beam
@@ -194,12 +213,18 @@ def _rotating(case, params, drive, own, elements, dt, formulation, integrator):
         res["chord2"].append(float(with_g.frequencies[1] * T))
         res["chord1_no_gyro"].append(float(no_g.frequencies[0] * T))
         res["chord2_no_gyro"].append(float(no_g.frequencies[1] * T))
+        if "flap1" in cols:
+            for k, f in enumerate(_flapwise(L, params, rhoA, EI, gamma / T, n_el,
+                                            formulation)[:3]):
+                res.setdefault(f"flap{k + 1}", []).append(float(f * T))
     run_s = time.perf_counter() - t0
     rec = {"case": case["name"], "code": "flexlink", "formulation": formulation,
            "elements": n_el, "dt": None, "dofs": model.top.n_full, "steps": 0,
            "compile_s": compile_s, "run_s": run_s, "us_per_step": None, "newton_mean": None,
            "tolerance_relative": ref["tolerance_relative"]}
-    for key in ("chord1", "chord2"):
+    for key in ("chord1", "chord2", "flap1", "flap2"):
+        if key not in res:
+            continue
         y = np.asarray(res[key])
         g = np.asarray(res["gamma"])
         _extremes(rec, key, g, y)

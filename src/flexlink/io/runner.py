@@ -165,12 +165,15 @@ def _summary_transient(console, sol, ds, wall):
         # in the chord frame the tip's transverse displacement is zero by definition: report
         # the largest transverse displacement along the link instead
         rows = [("tip axial", ds[f"{lt.name}_tip_axial"].values)]
-        if lt.reference == "chord":
-            w = ds[f"{lt.name}_transverse"].values                 # (time, node)
-            node = int(np.argmax(np.max(np.abs(w), axis=0)))
-            rows.append((f"node {node} transverse (chord frame)", w[:, node]))
-        else:
-            rows.append(("tip transverse", ds[f"{lt.name}_tip_transverse"].values))
+        sides = ([""] if f"{lt.name}_transverse" in ds else ["_y", "_z"])   # plane / space
+        for side in sides:
+            name = f"transverse{side}"
+            if lt.reference == "chord":
+                w = ds[f"{lt.name}_{name}"].values                 # (time, node)
+                node = int(np.argmax(np.max(np.abs(w), axis=0)))
+                rows.append((f"node {node} {name.replace('_', ' ')} (chord frame)", w[:, node]))
+            else:
+                rows.append((f"tip {name.replace('_', ' ')}", ds[f"{lt.name}_tip_{name}"].values))
         for what, v in rows:
             k = int(np.argmax(np.abs(v)))
             console.print(f"  {lt.name} {what} displacement: peak {v[k]:+.5e} m at "

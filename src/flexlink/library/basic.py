@@ -20,8 +20,21 @@ def cantilever(*, length: float = 1.0, EA: float = 1e8, EI: float = 1e3,
 
 def spinning_beam(*, length: float = 1.0, EA: float = 1e7, EI: float = 1.0,
                   mass_per_length: float = 1.0, speed: float = 1.0,
-                  elements: int = 16) -> Mechanism:
-    """A beam clamped to a hub spinning at constant `speed` [rad/s] about the origin."""
+                  elements: int = 16, dim: int = 2) -> Mechanism:
+    """A beam clamped to a hub spinning at constant `speed` [rad/s] about the origin (the z
+    axis). dim = 3: the same beam in space (a spatial revolute about z, EIy = EIz = EI), so
+    that it also bends out of the plane of rotation (flapwise); its torsion is made that of a
+    solid circle of the same EI/EA with ν = 0.3 (GJ = EI/1.3, ρIp = 2 ρA EI/EA), far above
+    the bending frequencies."""
+    if dim == 3:
+        from ..joints.spatial import SpatialRevoluteJoint
+        m = Mechanism("spinning_beam_3d", gravity=(0.0, 0.0, 0.0), dim=3)
+        m.add(ElasticLink(name="beam", length=length, elements=elements, EA=EA, EI=EI,
+                          mass_per_length=mass_per_length, GJ=EI / 1.3,
+                          polar_mass_moment=2 * mass_per_length * EI / EA))
+        m.add(SpatialRevoluteJoint(name="hub", parent="ground", child="beam",
+                                   axis=(0.0, 0.0, 1.0), drive=ConstantSpeed(speed)))
+        return m
     m = Mechanism("spinning_beam")
     m.add(ElasticLink(name="beam", length=length, elements=elements, EA=EA, EI=EI,
                       mass_per_length=mass_per_length))

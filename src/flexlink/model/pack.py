@@ -88,7 +88,8 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
     inertia = _f([b.inertia for b in rigid])
     rb = RigidBodies(mass=_f([b.mass for b in rigid]),
                      inertia=inertia if top.dim == 2 else inertia.reshape(-1, 3, 3),
-                     com=_f([b.com for b in rigid]).reshape(-1, top.dim))
+                     com=_f([b.com if any(b.com) else (0.0,) * top.dim
+                             for b in rigid]).reshape(-1, top.dim))
 
     drives = {}
     for jd in mech.of_type(JointDrive):

@@ -60,7 +60,7 @@ def dimension_problems(mech: Mechanism, problems: list[Problem]) -> int:
                                     "use the joint types of one dimension (spatial: "
                                     "flexlink.joints.spatial)"))
     for b in mech.of_type(RigidBody):
-        if len(b.com) != dim:
+        if len(b.com) != dim and (any(b.com) or "com" in b.model_fields_set):
             problems.append(Problem(b.name, f"com needs {dim} components in {space}, got "
                                     f"{b.com!r}", f"give the centre of mass as {dim} numbers"))
         for pn, xy in b.points.items():

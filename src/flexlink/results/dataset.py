@@ -97,6 +97,20 @@ def _geometry(model, q_hist):
     return jax.vmap(one)(q_hist)
 
 
+@stored("result_link_nodes", states=("q_hist",))
+def _link_nodes(model, q_hist):
+    """Per saved state and element family: the nodal coordinates (n_nodes_f, dofs) and the
+    link-frame positions of the deformed nodes (n_nodes_f, d) (spatial models; the planar
+    ones take them from `_geometry`)."""
+    def one(q):
+        nodes = nodal_vectors(model, q)
+        npos = tuple(jax.vmap(lambda x, u, ft=ft: ft.kernel.node_frame(x, u).p)(
+            model.p.node_pos[f], nodes[f]) for f, ft in enumerate(model.top.families))
+        return nodes, npos
+
+    return jax.vmap(one)(q_hist)
+
+
 def _rigid_points(mechanism, model, poses):
     """{body: (point names, (n_s, n_p, 2))} ground positions of frame origin, com, points."""
     out = {}
@@ -196,6 +210,8 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         geo = jax.tree_util.tree_map(np.asarray, so.spatial_geometry(model, q,
                                                                       jnp.asarray(sol.qd)))
         quat = {c for jt in top.joints for c in so.quaternion_coords(jt)}
+        nodes, npos = (jax.tree_util.tree_map(np.asarray, _link_nodes(model, q))
+                       if top.links else ((), ()))
     else:
         poses, nodes, npos, jplaces = jax.tree_util.tree_map(np.asarray, _geometry(model, q))
         quat = set()
@@ -275,13 +291,22 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                                                   fam.dof_long_names)):
             dv[f"{lt.name}_{out}"] = da(nd[:, :, k], ("time", node), unit,
                                         f"{long} of {lt.name} nodes, {ref}")
-            if out in ("axial", "transverse"):
+            if out in ("axial", "transverse", "transverse_y", "transverse_z", "twist"):
+                what = "twist" if out == "twist" else "displacement"
                 dv[f"{lt.name}_tip_{out}"] = da(nd[:, -1, k], ("time",), unit,
-                                                f"{out} tip displacement of {lt.name}, {ref}")
+                                                f"{out.replace('_', ' ')} tip {what} of "
+                                                f"{lt.name}, {ref}")
+        sp = npos[lt.family][:, sl]
+        if space:           # ground positions p + R s of the deformed nodes
+            rb, pb = geo[0][:, lt.body], geo[1][:, lt.body]
+            g = pb[:, None, :] + np.einsum("tij,tnj->tni", rb, sp)
+            for k, ax in enumerate("xyz"):
+                dv[f"{lt.name}_{ax}"] = da(g[..., k], ("time", node), "m",
+                                           f"ground {ax} of the {lt.name} nodes")
+            continue
         pose = poses[:, lt.body]
         dv[f"{lt.name}_pose"] = da(pose, ("time", "pose"), "m, m, rad",
                                    f"ground pose of the link frame of {lt.name}")
-        sp = npos[lt.family][:, sl]
         sx, sy = sp[..., 0], sp[..., 1]
         c_, s_ = np.cos(pose[:, 2:3]), np.sin(pose[:, 2:3])
         dv[f"{lt.name}_x"] = da(pose[:, 0:1] + c_ * sx - s_ * sy, ("time", node), "m",

@@ -192,7 +192,8 @@ def body_variables(model, mechanism, geo, da) -> tuple[dict, dict]:
         dv[f"{n}_angular_velocity"] = da(tw[:, bi, 3:], ("time", "axis"), "rad/s",
                                          f"angular velocity of {n} (ground frame)")
         names = ["origin", "com"] + list(b.points)
-        loc = np.asarray([(0.0, 0.0, 0.0), tuple(b.com)] + [tuple(v) for v in b.points.values()],
+        com = tuple(b.com) if any(b.com) else (0.0, 0.0, 0.0)   # the default (0, 0)
+        loc = np.asarray([(0.0, 0.0, 0.0), com] + [tuple(v) for v in b.points.values()],
                          dtype=float)
         xyz = p[:, bi, None, :] + np.einsum("tij,nj->tni", R[:, bi], loc)
         pd = f"{n}_point"

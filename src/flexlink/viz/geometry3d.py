@@ -3,8 +3,9 @@
 A spatial results file carries every body's ground frame (``body_position``,
 ``body_rotation``), its body-frame outline polyline (``<body>_outline_x``/``_y``/``_z``: lines
 from its tree joint's attachment to its other joints and named points, NaN between strokes)
-and the joints' ground places and frames (`flexlink.results.spatial_outputs`). Rigid bodies
-only: nothing is magnified (the scale is 1). Every spatial picture (snapshots, animations, the
+and the joints' ground places and frames (`flexlink.results.spatial_outputs`); an elastic
+link is drawn through the ground positions of its deformed nodes (``<link>_x``/``_y``/``_z``)
+at true scale: nothing is magnified (the scale is 1). Every spatial picture (snapshots, animations, the
 HTML page, VTU) takes its positions from here, and the bodies' visual triangles where the file
 carries them (`flexlink.viz.visuals3d`).
 """
@@ -75,6 +76,9 @@ def _bodies(ds, idx):
     R = ds["body_rotation"].values[idx]
     shapes = []
     for b, name in enumerate(str(n) for n in ds["body"].values):
+        if f"{name}_x" in ds and f"{name}_z" in ds:        # an elastic link: its deformed nodes
+            shapes.append(Shape3(name, b, *(ds[f"{name}_{a}"].values[idx] for a in "xyz")))
+            continue
         if f"{name}_outline_x" not in ds:
             continue
         ol = np.stack([ds[f"{name}_outline_{a}"].values for a in "xyz"], -1)     # (n, 3)

@@ -1,0 +1,76 @@
+"""Elastic links in spatial chains: the bundled flexible turret (a spatial tube arm on a
+driven turret carrying a welded payload) in statics against the closed form, through the
+command line to a results file and a drawing, and in modes."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import flexlink as fl
+from flexlink.cli import app
+from flexlink.elements.sections import tube
+from flexlink.io.model_file import load_model
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "flexible_turret.toml"
+E, RHO, L, M_PAYLOAD, G0 = 7.0e10, 2700.0, 1.2, 2.0, 9.81
+
+
+def _turret(formulation="linear"):
+    mech, _ = load_model(EXAMPLE)
+    return mech.compile(formulation=formulation)
+
+
+def test_static_sag_of_the_arm_with_its_payload_is_the_cantilever_closed_form():
+    """At rest the tube arm (welded to the turret at its root) carries its own weight q = ρAg
+    and the payload's m g at the tip node (a weld at 'tip'): δ = mgL³/3EI + qL⁴/8EI,
+    θ = mgL²/2EI + qL³/6EI (Euler–Bernoulli, linear statics)."""
+    model = _turret()
+    sol = fl.solve_static(model, linear=True)
+    sec = tube(0.04, 0.003)
+    ei, q = E * sec.Iy, RHO * sec.A * G0
+    P = M_PAYLOAD * G0
+    names = list(model.top.coord_names)
+    n = model.top.links[0].n_nodes - 1
+    uz = float(np.asarray(sol.q)[names.index(f"arm.node{n}.uz")])
+    thy = float(np.asarray(sol.q)[names.index(f"arm.node{n}.thy")])
+    assert uz == pytest.approx(-(P * L**3 / (3 * ei) + q * L**4 / (8 * ei)), rel=1e-9)
+    assert thy == pytest.approx(P * L**2 / (2 * ei) + q * L**3 / (6 * ei), rel=1e-9)
+
+
+def test_first_frequencies_are_the_tip_loaded_cantilever_in_both_planes():
+    """The first two modes (bending in x–y and x–z, equal for a tube) against a converged
+    reference of the tip-loaded cantilever: a 24-element model of the same arm on a fixed
+    base (the turret's drive holds it): the 6-element example is within 0.1 %, and the two
+    planes agree."""
+    res = fl.modes(_turret("coupled"), 0.0)
+    f = np.asarray(res.frequencies)[:2]
+    assert f[0] == pytest.approx(f[1], rel=1e-4)
+    m = fl.Mechanism("fine", gravity=(0.0, 0.0, -G0), dim=3)
+    m.add(fl.ElasticLink(name="arm", length=L, elements=24, E=E, nu=0.33, density=RHO,
+                         diameter=0.04, wall=0.003))
+    m.add(fl.RigidBody(name="payload", mass=M_PAYLOAD, inertia=np.eye(3) * 0.002))
+    m.add(fl.WeldJoint(name="root", parent="ground", child="arm"))
+    m.add(fl.WeldJoint(name="grip", parent="arm", parent_at="tip", child="payload"))
+    ref = np.asarray(fl.modes(m.compile(), 0.0).frequencies)[0]
+    assert f[0] == pytest.approx(ref, rel=1e-3)
+
+
+def test_the_example_runs_from_the_command_line_to_a_results_file_and_a_drawing(tmp_path):
+    out = tmp_path / "turret.nc"
+    r = CliRunner().invoke(app, ["run", str(EXAMPLE), "-o", str(out), "--t-end", "0.1",
+                                 "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert "arm tip transverse z displacement" in r.output
+    import xarray as xr
+
+    from flexlink.viz.geometry3d import scene3d
+    with xr.open_dataset(out) as ds:
+        for v in ("arm_tip_transverse_y", "arm_tip_transverse_z", "arm_twist", "arm_x",
+                  "arm_z", "arm_bending_moment_y", "arm_von_mises"):
+            assert v in ds, v
+        z = ds["arm_z"].values
+        assert np.all(np.isfinite(z)) and z[-1, -1] < z[-1, 0]     # the tip sags
+        sc = scene3d(ds)
+        arm = next(s for s in sc.shapes if s.name == "arm")
+        np.testing.assert_allclose(arm.z, z)
