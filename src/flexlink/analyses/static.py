@@ -97,9 +97,34 @@ def _indices(model: Model, hold) -> set[int]:
     return out
 
 
+def scaled_loads(model: Model, factor: float) -> Model:
+    """The model with its applied loads scaled by `factor`: point forces and moments, joint
+    loads' constant torques, actuators' constant forces and gravity (a load step)."""
+    import equinox as eqx
+    p = model.p
+    names = ("pl_force", "pl_moment", "jl_torque", "fe_force", "gravity")
+    keep = [n for n in names if getattr(p, n) is not None]
+    return eqx.tree_at(lambda m: [getattr(m.p, n) for n in keep], model,
+                       [factor * getattr(p, n) for n in keep])
+
+
+def rescaled_coordinates(model: Model, q):
+    """q with every element family's nodal coordinates passed through its
+    `LinkFamily.rescaled_nodes` (the same configuration, rotation coordinates in range)."""
+    q = jnp.asarray(q)
+    for ft in model.top.families:
+        slots = np.asarray(ft.node_dof_array()).reshape(ft.n_nodes, -1)
+        free = slots >= 0
+        qz = jnp.concatenate([q, jnp.zeros(1, q.dtype)])
+        nodes = ft.kernel.rescaled_nodes(qz[np.where(free, slots, q.shape[0])])
+        q = q.at[slots[free]].set(nodes[free])
+    return q
+
+
 def solve_static(model: Model, t: float = 0.0, *, q_guess=None, linear: bool = False,
                  max_iter: int = 50, tol: float = 1e-12, line_search: bool = False,
-                 hold: Sequence[int | str] = (), speeds="drives") -> StaticSolution:
+                 hold: Sequence[int | str] = (), speeds="drives",
+                 load_steps: int = 1) -> StaticSolution:
     """Equilibrium of the model at time t (drives at their position and speed at t).
 
     Args:
@@ -115,6 +140,12 @@ def solve_static(model: Model, t: float = 0.0, *, q_guess=None, linear: bool = F
             in q_guess; their equilibrium rows are dropped (held by an external force).
         speeds: "drives" (default), "zero" or an array (n_full,) of speeds: the motion at which
             the equilibrium is taken (`equilibrium_motion`, module doc).
+        load_steps: for large deflections, reach the loads in this many equal increments
+            (point forces and moments, joint torques, gravity scaled by k / load_steps), each
+            solved from the last; between steps the element families' rotation coordinates
+            are brought back to their range (`LinkFamily.rescaled_nodes`: a spatial section's
+            rotation vector past π is replaced by the equivalent one), so a section may turn
+            any number of times.
     Returns:
         A `StaticSolution` (qd: the speeds the equilibrium was taken at; residual: the norm of
         the solved rows).
@@ -128,14 +159,22 @@ def solve_static(model: Model, t: float = 0.0, *, q_guess=None, linear: bool = F
     lam0 = jnp.zeros(model.top.n_constraints)
     tt = jnp.asarray(t, dtype=float)
     qd, qdd = equilibrium_motion(model, tt, speeds)
-    q, lam, it, code, rn = _equilibrium(model, q0, qd, qdd, lam0, tt, unknowns,
-                                        1 if linear else max_iter, tol,
-                                        line_search and not linear)
-    finite = bool(np.all(np.isfinite(np.asarray(q))))
-    if not (finite and (linear or int(code) == OK)):
-        raise SimulationError("static equilibrium not found", time=t, residual=float(rn),
-                              iterations=int(it), remedy="give a better q_guess, lower the "
-                              "loads, or check for a mechanism that is not statically "
-                              "determinate (a free joint with nothing to hold it)")
+    if not isinstance(load_steps, int) or load_steps < 1:
+        raise ValueError(f"load_steps must be an integer ≥ 1, got {load_steps!r}")
+    q, lam = q0, lam0
+    for k in range(1, load_steps + 1):
+        stage = model if load_steps == 1 else scaled_loads(model, k / load_steps)
+        q, lam, it, code, rn = _equilibrium(stage, q, qd, qdd, lam, tt, unknowns,
+                                            1 if linear else max_iter, tol,
+                                            line_search and not linear)
+        finite = bool(np.all(np.isfinite(np.asarray(q))))
+        if not (finite and (linear or int(code) == OK)):
+            at = f" (load step {k} of {load_steps})" if load_steps > 1 else ""
+            raise SimulationError(f"static equilibrium not found{at}", time=t,
+                                  residual=float(rn), iterations=int(it),
+                                  remedy="give a better q_guess, more load_steps, lower the "
+                                  "loads, or check for a mechanism that is not statically "
+                                  "determinate (a free joint with nothing to hold it)")
+        q = rescaled_coordinates(model, q)
     return StaticSolution(model, np.asarray(q), np.asarray(qd), np.asarray(lam), int(it),
                           float(rn), t)

@@ -132,6 +132,12 @@ class LinkFamily(abc.ABC):
         each): (f_tw (n_tw,), f_u (n_e_dof,)). Default: `residual`."""
         return self.residual(data, R, tw, twr, u, ud, udd, gravity, formulation)
 
+    def rescaled_nodes(self, nodes):
+        """The nodal coordinates (n_nodes, dofs_per_node) of the same configuration with
+        rotation coordinates brought into range (a rotation vector past π replaced by its
+        equivalent; between static load steps). Default: unchanged."""
+        return nodes
+
     @abc.abstractmethod
     def strain_energy(self, data, u, formulation: str):
         """Strain energy of one element [J]."""

@@ -151,7 +151,8 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
         jl_rest=_f([x.rest for x in jl]), jl_kp=_f([x.kp for x in jl]),
         jl_kd=_f([x.kd for x in jl]),
         jl_targets=tuple(x.target.function() for x in jl if x.target is not None),
-        pl_force=_f([x.force for x in pl]).reshape(-1, top.dim),
+        pl_force=_f([x.force if any(x.force) else (0.0,) * top.dim
+                     for x in pl]).reshape(-1, top.dim),
         pl_point=_f(pl_pt).reshape(-1, top.dim),
         pl_moment=_f([_moment(x.moment, top.dim) for x in pl]).reshape(-1, top.n_twist - top.dim),
         fe_point_a=_f(fe_a).reshape(-1, top.dim), fe_point_b=_f(fe_b).reshape(-1, top.dim),
