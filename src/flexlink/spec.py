@@ -69,26 +69,13 @@ class RigidBody(Item):
 
 
 class ElasticLink(Item):
-    """A straight elastic link meshed into `elements` 2D Euler–Bernoulli beam elements along the
-    x axis of its link frame, from the root (x = 0) to the tip (x = length).
-
-    Section: either E [Pa], density [kg/m³], area A [m²] and second moment I [m⁴], or directly
-    EA [N], EI [N m²] and mass_per_length ρA [kg/m], or E, density and the `diameter` d [m] of a
-    solid circular section (A = πd²/4, I = πd⁴/64, fibre distance d/2). `fibre_distance` c [m]
-    (extreme fibre from the neutral axis) is used for fibre stresses.
-
-    reference: reference condition of the elastic field (what the joint coordinates carry):
-        'tangent' — u = v = θ = 0 at the root (link frame tangent to the beam at the root);
-        'chord'   — u = v = 0 at the root and v = 0 at the tip (link frame along the chord).
-    rayleigh_alpha [1/s], rayleigh_beta [s]: damping C = α M + β K of the elastic motion.
-    beam: the element family the link is meshed with (`flexlink.elements.family`):
-        'moderate_rotation' (default: Euler–Bernoulli, nodal rotation = slope) or
-        'large_rotation' (geometrically exact, valid for large elastic rotations).
-    GA: shear stiffness k G A [N] of the large-rotation beam (default 5/6 · EA/2.6, i.e.
-        ν = 0.3: the Euler–Bernoulli limit for slender links); unused by the Euler–Bernoulli
-        beam.
-    yield_strength: of the material [Pa] (optional): the stress monitor warns when a fibre
-        stress exceeds it (`flexlink.results.monitors`; needs A, I and the fibre distance).
+    """An elastic link meshed into `elements` finite elements of the family `beam`, along the
+    x axis of its link frame from the root (x = 0) to the tip (arc length `length`; a circular
+    arc in the link's x–y plane with `arc_radius`). In a spatial model the family is the
+    spatial twin of `beam` (`flexlink.elements.family.family_for`). Each key's meaning, unit
+    and allowed values: docs/model-file.md (generated from the `key` entries below); the
+    section is given once, directly (EA, EI, ...) or by E, G / nu, density with the geometry
+    (A, I, Iy, Iz, J) or a shape (diameter [+ wall], width and height [+ wall]).
     """
 
     length: float = key(unit="m", allowed="> 0", doc="undeformed length, from the root "
@@ -114,6 +101,10 @@ class ElasticLink(Item):
     fibre_distance: float | None = key(None, unit="m", allowed="> 0", doc="distance c of "
                                        "the extreme fibre from the neutral axis, for fibre "
                                        "stresses (half the section height)")
+    arc_radius: float | None = key(None, unit="m", allowed="≠ 0, |length / arc_radius| < 2π",
+                                   doc="a curved link: a circular arc of this radius in the "
+                                   "link's x–y plane, tangent to x at the root, centre at (0, "
+                                   "arc_radius) (negative: bends towards −y); meshed by chords")
     diameter: float | None = key(None, unit="m", allowed="> 0", doc="diameter d of a solid "
                                  "circular section, instead of A, I and fibre_distance: "
                                  "A = πd²/4, I = πd⁴/64, c = d/2")

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 CASES = ("spin_up_beam", "rotating_cantilever_frequencies", "slider_crank_flexible",
-         "very_flexible_pendulum")
+         "very_flexible_pendulum", "bend_45_degree")
 
 
 def load_case(name: str) -> dict:
@@ -97,7 +97,8 @@ def run_case(name: str, *, elements: int | None = None, dt: float | None = None,
     case = load_case(name)
     params, drive, own = _apply_overrides(case, overrides or {})
     fn = {"spin_up_beam": _spin_up, "rotating_cantilever_frequencies": _rotating,
-          "slider_crank_flexible": _slider_crank, "very_flexible_pendulum": _pendulum}[name]
+          "slider_crank_flexible": _slider_crank, "very_flexible_pendulum": _pendulum,
+          "bend_45_degree": _bend45}[name]
     rec = fn(case, params, drive, own, elements, dt, formulation, integrator)
     rec["peak_rss_mb"] = _peak_rss_mb()
     if not series:
@@ -295,4 +296,50 @@ def _pendulum(case, params, drive, own, elements, dt, formulation, integrator):
     for k in ("tolerance_absolute", "tolerance_y_min", "tolerance_y_min_time"):
         rec[k] = ref[k]
     rec["series"] = {"t": sol.t.tolist(), **{k: v.tolist() for k, v in out.items()}}
+    return rec
+
+
+def bend45_mechanism(params, elements: int, load: float):
+    """The 45-degree bend of `bend_45_degree.toml` in space: an arc link 'bend' welded to
+    the ground at its root, a ground-fixed tip force `load` along +z."""
+    from ..joints.spatial import WeldJoint
+    from ..spec import ElasticLink, Mechanism, PointLoad
+
+    r = params["radius"]
+    m = Mechanism("bend_45_degree", gravity=(0.0, 0.0, 0.0), dim=3)
+    m.add(ElasticLink(name="bend", length=r * np.pi / 4, arc_radius=r, elements=elements,
+                      E=params["E"], G=params["G"], A=params["A"], Iy=params["I"],
+                      Iz=params["I"], J=params["J"], density=1.0, beam=params["beam"]))
+    m.add(WeldJoint(name="clamp", parent="ground", child="bend"))
+    m.add(PointLoad(name="tip", body="bend", at="tip", force=(0.0, 0.0, load)))
+    return m
+
+
+def _bend45(case, params, drive, own, elements, dt, formulation, integrator):
+    from ..analyses.static import solve_static
+
+    n_el = elements or 8
+    t0 = time.perf_counter()
+    res = {"load": [], "ux": [], "uy": [], "uz": []}
+    model = None
+    for load in params["loads"]:
+        model = bend45_mechanism(params, n_el, load).compile(formulation=formulation)
+        sol = solve_static(model, load_steps=max(1, int(round(load / 100.0))))
+        names = list(model.top.coord_names)
+        res["load"].append(float(load))
+        for c in "xyz":
+            res[f"u{c}"].append(float(np.asarray(sol.q)[names.index(f"bend.node{n_el}.u{c}")]))
+    run_s = time.perf_counter() - t0
+    rec = {"case": case["name"], "code": "flexlink", "formulation": formulation,
+           "elements": n_el, "dt": None, "dofs": model.top.n_full, "steps": 0,
+           "compile_s": None, "run_s": run_s, "us_per_step": None, "newton_mean": None,
+           "tolerance_relative": case["reference"]["tolerance_relative"]}
+    ref = case["reference"]
+    for row in ref["rows"]:
+        if row[0] in res["load"] and own:
+            k = res["load"].index(row[0])
+            for c, yr in zip(ref["columns"][1:], row[1:]):
+                rec[f"{c}_at_{row[0]:g}"] = res[c][k]
+                rec[f"{c}_rel_error"] = abs(res[c][k] - yr) / abs(yr)
+    rec["series"] = res
     return rec

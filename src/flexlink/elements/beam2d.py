@@ -364,7 +364,9 @@ def beam_section_data(link, x_nodes, conn):
         return xp.full(n_e, np.nan if v is None else v, dtype=float)
 
     xa, xb = x_nodes[conn[:, 0]], x_nodes[conn[:, -1]]
-    return BeamElements2D(origin=xa, length=xb[:, 0] - xa[:, 0], angle=xp.zeros(n_e),
+    d = xb - xa                                     # chords (along x for a straight link)
+    return BeamElements2D(origin=xa, length=xp.sqrt(d[:, 0]**2 + d[:, 1]**2),
+                          angle=xp.arctan2(d[:, 1], d[:, 0]),
                           EA=f(sec["EA"]), EI=f(sec["EI"]), rhoA=f(sec["rhoA"]),
                           alpha_m=f(link.rayleigh_alpha), beta_k=f(link.rayleigh_beta),
                           A=f(area), I=f(inertia), c=f(fibre),

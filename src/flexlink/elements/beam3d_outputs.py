@@ -40,8 +40,13 @@ def spatial_section_data(link, x_nodes, conn):
         return xp.full(n_e, np.nan if v is None else v, dtype=float)
 
     xa, xb = x_nodes[conn[:, 0]], x_nodes[conn[:, -1]]
+    d = xb - xa                                     # chords (along x for a straight link)
+    length = xp.sqrt(xp.sum(d * d, axis=1))
+    e1 = d / length[:, None]
+    e3 = xp.zeros_like(e1) + xp.asarray([0.0, 0.0, 1.0])  # arcs lie in the link's x–y plane
+    e2 = xp.stack([-e1[:, 1], e1[:, 0], 0.0 * e1[:, 0]], axis=1)      # e3 × e1
     return BeamElements3D(
-        origin=xa, length=xb[:, 0] - xa[:, 0], Re=xp.broadcast_to(xp.eye(3), (n_e, 3, 3)) + 0.0,
+        origin=xa, length=length, Re=xp.stack([e1, e2, e3], axis=2),
         EA=f(sec["EA"]), EIy=f(sec["EIy"]), EIz=f(sec["EIz"]), GJ=f(sec["GJ"]),
         rhoA=f(sec["rhoA"]), rhoIp=f(sec["rhoIp"]), alpha_m=f(link.rayleigh_alpha),
         beta_k=f(link.rayleigh_beta), A=f(sec["A"]), Iy=f(sec["Iy"]), Iz=f(sec["Iz"]),

@@ -142,6 +142,17 @@ def link_values(link: ElasticLink, problems: list[Problem], dim: int = 2) -> Non
         problems.append(Problem(link.name, f"nu must lie in (-1, 0.5), got {link.nu!r}",
                                 "give Poisson's ratio (0.3 for steel, 0.33 for aluminium)"))
     _wall_problems(link, problems)
+    r = link.arc_radius
+    if r is not None:
+        if not (isinstance(r, (int, float)) and math.isfinite(r)) or r == 0:
+            problems.append(Problem(link.name, f"arc_radius must be a finite number ≠ 0, got "
+                                    f"{r!r}", "give the radius in m, or leave it out for a "
+                                    "straight link"))
+        elif isinstance(link.length, (int, float)) and abs(link.length / r) >= 2 * math.pi:
+            problems.append(Problem(link.name, f"the arc of length {link.length} m and radius "
+                                    f"{r} m turns {abs(link.length / r):.4g} rad, a full "
+                                    "circle or more", "give a larger arc_radius or a shorter "
+                                    "length (the arc length)"))
     if dim == 3:
         spatial_link_values(link, problems)
     else:

@@ -44,6 +44,18 @@ def _point(mech: Mechanism, body: str, at, place: Place):
     return tuple(at)
 
 
+def node_positions(xp, link, xi, dim: int):
+    """Link-frame positions (n_nodes, dim) [m] of the undeformed nodes at arc-length fractions
+    xi: along x, or on the circular arc of `ElasticLink.arc_radius` (tangent to x at the root,
+    centre (0, R))."""
+    s = link.length * xi
+    cols = [s, 0.0 * s]
+    if link.arc_radius is not None:
+        r = link.arc_radius
+        cols = [r * xp.sin(s / r), r * (1.0 - xp.cos(s / r))]
+    return xp.stack(cols + [0.0 * s] * (dim - 2), axis=1)
+
+
 def _moment(m, dim: int) -> tuple:
     """A point load's moment as (1,) in the plane or (3,) in space (zeros where none)."""
     if m is None:
@@ -79,7 +91,7 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
                 continue
             lk = items[lt.name]
             xi, conn = fam.mesh(lt.n_elem)
-            x = xp.stack([lk.length * _f(xi)] + [xp.zeros(xi.size)] * (top.dim - 1), axis=1)
+            x = node_positions(xp, lk, _f(xi), top.dim)
             datas.append(fam.element_data(lk, x, conn))
             xs.append(x)
         elements.append(_concat(datas))
