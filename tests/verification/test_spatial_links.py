@@ -74,3 +74,17 @@ def test_the_example_runs_from_the_command_line_to_a_results_file_and_a_drawing(
         sc = scene3d(ds)
         arm = next(s for s in sc.shapes if s.name == "arm")
         np.testing.assert_allclose(arm.z, z)
+
+
+def test_a_spatial_link_bent_past_its_familys_range_is_warned_with_the_remedy():
+    """A spatial moderate-rotation cantilever bent out of plane by its own weight past 0.3 rad
+    (the angle of the node rotation by the log map): the elastic-rotation monitor warns, naming
+    the link, and advises the large-rotation family by its user-facing name."""
+    m = fl.Mechanism("floppy", gravity=(0.0, 0.0, -G0), dim=3)
+    m.add(fl.ElasticLink(name="strip", length=1.0, elements=4, EA=1e6, EI=2.0, GJ=2.0,
+                         mass_per_length=1.0, polar_mass_moment=1e-4, rayleigh_alpha=5.0))
+    m.add(fl.WeldJoint(name="root", parent="ground", child="strip"))
+    sol = fl.simulate(m.compile(), 0.6, 0.01, raise_on_failure=False)
+    w = [x for x in sol.warnings if x.check == "elastic_rotation"]
+    assert w and w[0].item == "strip" and 'beam = "reissner"' in w[0].remedy, sol.warnings
+    assert w[0].value > 0.3

@@ -42,7 +42,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from ..programs import stored
-from ..elements.family import FAMILIES
+from ..elements.family import FAMILIES, family_for
 from ..errors import FlexlinkValidityWarning
 from ..keys import key as _key
 from ..kane.kinematics import nodal_vectors
@@ -202,7 +202,15 @@ def _node_rotations(model, q_hist):
         for f, ft in enumerate(model.top.families):
             def angle(x, u, fam=ft.kernel):
                 fr = fam.node_frame(x, u)
-                return fr.angle if fr.angle is not None else jnp.arctan2(fr.R[1, 0], fr.R[0, 0])
+                if fr.angle is not None:
+                    return fr.angle
+                if fr.R.shape[-1] == 2:
+                    return jnp.arctan2(fr.R[1, 0], fr.R[0, 0])
+                # space: the angle of the rotation (log map), atan2(|sin θ axis|, cos θ)
+                v = 0.5 * jnp.stack([fr.R[2, 1] - fr.R[1, 2], fr.R[0, 2] - fr.R[2, 0],
+                                     fr.R[1, 0] - fr.R[0, 1]])
+                c = 0.5 * (fr.R[0, 0] + fr.R[1, 1] + fr.R[2, 2] - 1.0)
+                return jnp.arctan2(jnp.sqrt(v @ v + 1e-300), c)
 
             out.append(jax.vmap(angle)(model.p.node_pos[f], nodes[f]))
         return tuple(out)
@@ -219,9 +227,15 @@ def _peak(values, limit, t):
     return float(a[it, k]), int(it), int(k), first
 
 
-def _large_rotation_family() -> str | None:
-    return next((n for n, f in FAMILIES.items()
-                 if f.large_rotation and f.max_elastic_rotation is None), None)
+def _large_rotation_family(dim: int = 2) -> str | None:
+    """The `beam` name of a family for elastic rotations of any size in a mechanism of
+    dimension `dim` (in space the planar name whose spatial twin it is)."""
+    for n, f in FAMILIES.items():
+        if f.dim == 2 and f.large_rotation and f.max_elastic_rotation is None:
+            twin = family_for(n, dim)
+            if twin is not None and twin.large_rotation and twin.max_elastic_rotation is None:
+                return n
+    return None
 
 
 def rotation_warnings(sol, limit) -> list[ValidityWarning]:
@@ -242,7 +256,7 @@ def rotation_warnings(sol, limit) -> list[ValidityWarning]:
             where = f"the range of beam = {fam.name!r} ({lim:g} rad)"
         else:
             where = f"the limit monitors.elastic_rotation = {lim:g} rad"
-        alt = _large_rotation_family()
+        alt = _large_rotation_family(model.top.dim)
         if fam.max_elastic_rotation is not None and peak > fam.max_elastic_rotation and alt:
             remedy = f"use beam = \"{alt}\" (elastic rotations of any size)"
         else:
@@ -270,11 +284,12 @@ def strain_warnings(sol, limit, stresses) -> list[ValidityWarning]:
             continue
         where = (f"the range of beam = {fam.name!r} ({100 * lim:.3g} %)" if limit == "family"
                  else f"the limit monitors.strain = {lim:g}")
-        alt = _large_rotation_family()
-        if limit == "family" and fam.name != alt and alt and \
-                (FAMILIES[alt].max_axial_strain or math.inf) > peak:
+        alt = _large_rotation_family(model.top.dim)
+        alt_fam = family_for(alt, model.top.dim) if alt else None
+        if limit == "family" and alt_fam is not None and fam.name != alt_fam.name and \
+                (alt_fam.max_axial_strain or math.inf) > peak:
             remedy = (f"stiffen the link or reduce its loads, or use beam = \"{alt}\" "
-                      f"(Green–Lagrange strain, up to {100 * FAMILIES[alt].max_axial_strain:.3g}"
+                      f"(Green–Lagrange strain, up to {100 * alt_fam.max_axial_strain:.3g}"
                       " %)")
         else:
             remedy = ("stiffen the link or reduce its loads; beyond moderate strain the result "
