@@ -88,3 +88,33 @@ def test_a_spatial_link_bent_past_its_familys_range_is_warned_with_the_remedy():
     w = [x for x in sol.warnings if x.check == "elastic_rotation"]
     assert w and w[0].item == "strip" and 'beam = "reissner"' in w[0].remedy, sol.warnings
     assert w[0].value > 0.3
+
+
+def test_a_joint_offset_from_a_link_node_is_a_lever_carried_by_the_node():
+    """A 5 kg mass welded 0.12 m beside the tip of a massless tube (parent_offset in the tip
+    node's frame): its weight twists the tube by T L/GJ with T = m g e and bends it by
+    P L³/3EI (linear statics; the one Newton step's tangent has the offset weight's load
+    stiffness, a 1e-6 relative effect on the deflection). An offset on a rigid body is an
+    error that says to give the point instead."""
+    L, E, G, d, m, e = 1.0, 7e10, 2.6e10, 0.03, 5.0, 0.12
+    mech = fl.Mechanism("lever", gravity=(0.0, 0.0, -G0), dim=3)
+    mech.add(fl.ElasticLink(name="arm", length=L, elements=4, E=E, G=G, diameter=d,
+                            mass_per_length=1e-9, polar_mass_moment=1e-9))
+    mech.add(fl.RigidBody(name="mass", mass=m, inertia=np.eye(3) * 1e-4))
+    mech.add(fl.WeldJoint(name="root", parent="ground", child="arm"))
+    mech.add(fl.WeldJoint(name="grip", parent="arm", parent_at="tip", parent_offset=(0, e, 0),
+                          child="mass"))
+    model = mech.compile(formulation="linear")
+    q, names = np.asarray(fl.solve_static(model, linear=True).q), list(model.top.coord_names)
+    i = np.pi * d**4 / 64
+    assert q[names.index("arm.node4.thx")] == pytest.approx(-m * G0 * e * L / (G * 2 * i),
+                                                            rel=1e-10)
+    assert q[names.index("arm.node4.uz")] == pytest.approx(-m * G0 * L**3 / (3 * E * i),
+                                                           rel=1e-5)
+    bad = fl.Mechanism("bad", gravity=(0.0, 0.0, -G0), dim=3)
+    bad.add(fl.RigidBody(name="a", mass=1.0, inertia=np.eye(3) * 1e-3))
+    bad.add(fl.RigidBody(name="b", mass=1.0, inertia=np.eye(3) * 1e-3))
+    bad.add(fl.WeldJoint(name="root", parent="ground", child="a"))
+    bad.add(fl.WeldJoint(name="w", parent="a", parent_offset=(0, 0.1, 0), child="b"))
+    with pytest.raises(fl.ModelError, match="parent_offset is for a joint on an elastic"):
+        bad.compile()

@@ -57,6 +57,12 @@ class SpatialJoint(JointType):
                          "y, z] in its frame (the ground frame for 'ground') or a point name")
     child_at: At3 = key((0.0, 0.0, 0.0), unit="m", doc="where on the child: a point [x, y, "
                         "z] in its frame or a point name")
+    parent_offset: Point3 = key((0.0, 0.0, 0.0), unit="m", doc="on an elastic link: where "
+                                "the joint's frame sits in the frame of the node parent_at "
+                                "names (a rigid lever turned with the node's section; the "
+                                "UR5's elbow 0.12 m off the arm's axis)")
+    child_offset: Point3 = key((0.0, 0.0, 0.0), unit="m", doc="on an elastic link: where "
+                               "the joint's frame sits in the frame of the node child_at names")
     parent_rpy: Point3 = key((0.0, 0.0, 0.0), unit="rad", doc="roll, pitch, yaw of the "
                              "joint's frame on the parent (URDF's R_z(yaw) R_y(pitch) "
                              "R_x(roll)); the joint's axis is given in this frame")

@@ -110,8 +110,10 @@ def _pack(xp, mech: Mechanism, top: Topology, plan: Plan) -> Params:
     for name, pl, cl in plan.joints:
         j = items[name]
         if top.dim == 3:   # spatial joints: frames from points, rpy, DH and axes
-            pf, cf = j.attachment_frames(_f(_point(mech, j.parent, j.parent_at, pl)),
-                                         _f(_point(mech, j.child, j.child_at, cl)))
+            po = j.parent_offset if pl.kind == "link" else (0.0, 0.0, 0.0)
+            co = j.child_offset if cl.kind == "link" else (0.0, 0.0, 0.0)
+            pf, cf = j.attachment_frames(_f(_point(mech, j.parent, j.parent_at, pl)) + _f(po),
+                                         _f(_point(mech, j.child, j.child_at, cl)) + _f(co))
             pframes.append(pf)
             cframes.append(cf)
         else:

@@ -320,6 +320,12 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
         if pl is None or cl is None:
             continue
         is_cut = j not in tree
+        for side, place in (("parent", pl), ("child", cl)):
+            off = getattr(j, f"{side}_offset", None)
+            if off is not None and any(off) and place.kind != "link":
+                problems.append(Problem(j.name, f"{side}_offset is for a joint on an elastic "
+                                        f"link's node; {getattr(j, side)!r} is not a link",
+                                        f"give the point in {side}_at instead"))
         if not is_cut and cl.kind == "link" and cl.node != 0:
             problems.append(Problem(j.name, f"a tree joint must hold link {j.child!r} at its "
                                     f"root, got child_at={j.child_at!r}",
