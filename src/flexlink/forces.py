@@ -11,6 +11,9 @@ derived from a potential ½ k s² is exactly conservative.
   together): T = stiffness (L − rest_length) + damping L̇ + curve(L − rest_length) + fn(t, L, L̇).
 - `Actuator`: s = L; the force F [N] along the line (positive pushes A and B apart, extending
   the actuator): F = force + law(t) + fn(t, L, L̇).
+Spring-dampers and actuators work in the plane and in space (their measure is a distance);
+the bushing is planar.
+
 - `Bushing`: s = (x, y, θ): the position of B relative to A in A's frame [m] and the rotation of
   B's frame relative to A's [rad] (both zero when the bushing is undeformed, minus `rest`); f =
   K s + C ṡ with diagonal K = stiffness (kx, ky, kθ) and C = damping (cx, cy, cθ): the force
@@ -18,11 +21,13 @@ derived from a potential ½ k s² is exactly conservative.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar, Union
 
 from pydantic import field_validator
 
 from .items import At, Drive, Item
+
+Point3 = tuple[float, float, float]
 from .keys import key
 
 __all__ = ["Actuator", "Bushing", "ForceElement", "SpringDamper", "FORCE_ELEMENTS"]
@@ -39,11 +44,12 @@ class ForceElement(Item):
 
     body_a: str = key(unit="", doc="the body at end A: 'ground', a rigid body or an "
                       "elastic link")
-    at_a: At = key((0.0, 0.0), unit="m", doc="the place on body_a: a point [x, y] in its "
-                   "frame (the ground frame for 'ground') or a point name; on an elastic link "
-                   "a node: 'root', 'tip', 'mid' or 'node K'")
+    at_a: Union[At, Point3] = key((0.0, 0.0), unit="m", doc="the place on body_a: a point "
+                                  "[x, y] ([x, y, z] in space) in its frame (the ground frame "
+                                  "for 'ground') or a point name; on an elastic link a node: "
+                                  "'root', 'tip', 'mid' or 'node K'")
     body_b: str = key(unit="", doc="the body at end B, as body_a")
-    at_b: At = key((0.0, 0.0), unit="m", doc="the place on body_b, as at_a")
+    at_b: Union[At, Point3] = key((0.0, 0.0), unit="m", doc="the place on body_b, as at_a")
 
     def places(self) -> tuple[tuple[str, Any, str], tuple[str, Any, str]]:
         """((body, at, side name) of A, (body, at, side name) of B)."""

@@ -202,8 +202,8 @@ TIGHT = fl.GeneralizedAlpha(atol=1e-12, rtol=1e-12, atol_velocity=1e-12,
                             atol_force=1e-12, modified=False)
 
 
-@pytest.mark.parametrize("formulation", ["coupled", pytest.param("simplified",
-                                                                 marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("formulation", ["coupled", "simplified"])
 def test_spatial_spin_up_beam_is_the_planar_one(formulation):
     """The spin-up beam built in space (a spatial revolute about z) with the planar family's
     spatial twin gives the planar results to 1e-8 of each series' peak, Newton tolerances at

@@ -91,13 +91,20 @@ def dimension_problems(mech: Mechanism, problems: list[Problem]) -> int:
             if dim == 3 and (scalar or len(pl.moment) != 3):
                 problems.append(Problem(pl.name, f"a spatial point moment needs 3 components, "
                                         f"got {pl.moment!r}", "give [mx, my, mz] in N m"))
+    for fe in mech.of_type(ForceElement):
+        for side in ("a", "b"):
+            at = getattr(fe, f"at_{side}")
+            if not isinstance(at, str) and f"at_{side}" in fe.model_fields_set and len(at) != dim:
+                problems.append(Problem(fe.name, f"at_{side} needs {dim} coordinates in {space}, "
+                                        f"got {at!r}", f"give {dim} numbers in m, or a point "
+                                        "name"))
     if dim == 3:
         for it in mech.items:
-            if isinstance(it, ForceElement):
+            if isinstance(it, ForceElement) and it.kind == "bushing":
                 kind = type(it).__name__
                 problems.append(Problem(it.name, f"{kind} is not yet supported in space "
-                                        "(spatial models take rigid bodies, elastic links, "
-                                        "spatial joint types, drives, joint and point loads)",
+                                        "(a spatial model takes spring-dampers and "
+                                        "actuators; the bushing is planar)",
                                         "model it planar, or leave it out of the spatial "
                                         "model"))
     return dim
