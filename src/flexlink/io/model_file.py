@@ -227,7 +227,9 @@ def _urdf_items(top, base: Path, probs) -> list:
     try:
         dirs = [str(base / d) for d in getattr(top, "urdf_mesh_dirs", None) or ()]
         items = load_urdf(path, gravity=tuple(top.gravity), mesh_dirs=dirs).items
-        return _urdf_overrides(items, getattr(top, "urdf_joints", {}) or {}, probs)
+        items = _urdf_overrides(items, getattr(top, "urdf_joints", {}) or {}, probs)
+        from .urdf_elastic import elastic_urdf_links
+        return elastic_urdf_links(items, getattr(top, "urdf_elastic_links", {}) or {}, probs)
     except ModelError as exc:
         probs.extend(Problem(f"urdf {p.item}", p.message, p.fix) for p in exc.problems)
     except Exception as exc:       # XML syntax and the like

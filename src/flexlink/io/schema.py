@@ -169,6 +169,13 @@ class FileS(_S):
                             "value, ...}, ...}", doc="keys of the URDF's joints to set, per "
                             "joint name, e.g. their initial angle: {elbow_joint = {angle = "
                             "1.0}}")
+    urdf_elastic_links: dict = key(unit="", default_factory=dict, type_text="table {LINK = "
+                                   "{key = value, ...}, ...}", doc="URDF links made elastic "
+                                   "between their joint frames, per link name: the keys of an "
+                                   "elastic_link (section, material, elements, beam) and "
+                                   "along = [x, y, z] (the beam's direction in the URDF link "
+                                   "frame; default towards the child joint), inertia = "
+                                   "'replace' | 'ends' (`flexlink.io.urdf_elastic`)")
     urdf_mesh_dirs: list[str] = key(unit="", default_factory=list, type_text="array of "
                                     "strings (folders)", doc="folders (relative to the model "
                                     "file) searched first for the URDF's package:// mesh "
