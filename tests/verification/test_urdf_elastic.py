@@ -38,8 +38,11 @@ def test_elastic_links_from_urdf_keep_the_robots_geometry():
 @pytest.mark.slow
 def test_the_flexible_ur5_sags_and_runs_its_move_under_computed_torque():
     """Elastic (coupled): the static TCP sags below the rigid one by a fraction of a mm; the
-    move runs to the end with the energy balance closed (no warning) and the TCP within 2 mm
-    of the rigid robot's path at every saved time."""
+    move runs to the end with the energy balance closed (no warning); the TCP's deviation from
+    the rigid robot's path starts at the static sag and grows during the move by the links'
+    dynamic bending (measured with 4 elements: 0.71 mm at the start, 1.93 mm at t = 0.515 s,
+    docs/concepts.md), staying a few mm (the tubes are stiff: their first modes are far above
+    the move's 1.7 Hz)."""
     _, p_rigid = _tcp(FLEX, "rigid")
     _, p_flex = _tcp(FLEX, "coupled")
     sag = p_flex - p_rigid
@@ -48,9 +51,11 @@ def test_the_flexible_ur5_sags_and_runs_its_move_under_computed_torque():
     a = next(iter(analyses.values()))
     sol = fl.simulate(mech.compile(), a.t_end, a.dt, initial="static")
     ref = fl.simulate(mech.compile(formulation="rigid"), a.t_end, a.dt)
-    dev = np.asarray(sol.tool_frame("tool0")[0]) - np.asarray(ref.tool_frame("tool0")[0])
+    dev = np.linalg.norm(np.asarray(sol.tool_frame("tool0")[0])
+                         - np.asarray(ref.tool_frame("tool0")[0]), axis=1)
     assert not sol.warnings, sol.warnings
-    assert np.abs(dev).max() < 2e-3
+    assert dev[0] == pytest.approx(np.linalg.norm(sag), rel=1e-6)
+    assert dev[0] < dev.max() < 5e-3
 
 
 @pytest.mark.parametrize("entry, says", [
