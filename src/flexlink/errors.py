@@ -5,6 +5,7 @@ collects *all* problems of a model at once instead of stopping at the first.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 
@@ -105,3 +106,19 @@ class FlexlinkValidityWarning(UserWarning):
     """A run that completed but left the range of its model (a validity monitor fired: see
     `flexlink.results.monitors`); the message names the item, the time, the value, the limit
     and what to do."""
+
+
+_format_warning = warnings.formatwarning
+
+
+def _one_line(message, category, filename, lineno, line=None):
+    """flexlink's warnings as one clean line ("FlexlinkValidityWarning: …"), without the
+    file, line number and source-line echo of Python's default format (which points into the
+    caller's code, not at the model item the message names); every other warning as Python
+    formats it."""
+    if isinstance(category, type) and issubclass(category, FlexlinkValidityWarning):
+        return f"{category.__name__}: {message}\n"
+    return _format_warning(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _one_line
