@@ -57,6 +57,7 @@ def test_first_frequencies_are_the_tip_loaded_cantilever_in_both_planes():
     assert f[0] == pytest.approx(ref, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_the_example_runs_from_the_command_line_to_a_results_file_and_a_drawing(tmp_path):
     out = tmp_path / "turret.nc"
     r = CliRunner().invoke(app, ["run", str(EXAMPLE), "-o", str(out), "--t-end", "0.1",
@@ -77,6 +78,7 @@ def test_the_example_runs_from_the_command_line_to_a_results_file_and_a_drawing(
         np.testing.assert_allclose(arm.z, z)
 
 
+@pytest.mark.slow
 def test_a_spatial_link_bent_past_its_familys_range_is_warned_with_the_remedy():
     """A spatial moderate-rotation cantilever bent out of plane by its own weight past 0.3 rad
     (the angle of the node rotation by the log map): the elastic-rotation monitor warns, naming

@@ -22,6 +22,7 @@ def _tcp(path, formulation):
     return model, np.asarray(sol.tool_frame("tool0")[0])[0]
 
 
+@pytest.mark.slow
 def test_elastic_links_from_urdf_keep_the_robots_geometry():
     """In formulation = "rigid" the flexible UR5's TCP is the rigid UR5's to 1e-12 m: the
     link frames turned onto the beams' axes and the elbow's 0.12 m lever re-expressed
