@@ -131,6 +131,7 @@ def link_values(link: ElasticLink, problems: list[Problem], dim: int = 2) -> Non
         problems.append(Problem(link.name, f"beam {link.beam!r} {what}",
                                 f"choose one of: {', '.join(families_of(dim))}"))
     problems.extend(section_conflicts(link))
+    n_before = len(problems)
     for field, unit in (("E", "Pa"), ("density", "kg/m³"), ("A", "m²"), ("I", "m⁴"),
                         ("diameter", "m"), ("fibre_distance", "m"), ("wall", "m"),
                         ("width", "m"), ("height", "m"), ("Iy", "m⁴"), ("Iz", "m⁴"),
@@ -153,15 +154,18 @@ def link_values(link: ElasticLink, problems: list[Problem], dim: int = 2) -> Non
                                     f"{r} m turns {abs(link.length / r):.4g} rad, a full "
                                     "circle or more", "give a larger arc_radius or a shorter "
                                     "length (the arc length)"))
+    given_ok = len(problems) == n_before   # derived values only from valid given ones
     if dim == 3:
-        spatial_link_values(link, problems)
+        if given_ok:
+            spatial_link_values(link, problems)
     else:
         for k in SPATIAL_KEYS:
             if getattr(link, k) is not None:
                 problems.append(Problem(link.name, f"{k} is a key of spatial links (a planar "
                                         "link bends about z and has no torsion)",
                                         "remove it, or give I / EI for planar bending"))
-        _planar_section(link, problems)
+        if given_ok:
+            _planar_section(link, problems)
     for field in ("rayleigh_alpha", "rayleigh_beta"):
         v = getattr(link, field)
         if not math.isfinite(v) or v < 0:
