@@ -27,7 +27,7 @@ import numpy as np
 
 from ..arrays import namespace
 from ..frames import cross, moment, mv, planar, rotation, tr
-from .family import LinkFamily, register_family, rigid_motion_velocity
+from .family import LinkFamily, formulated_forces, register_family, rigid_motion_velocity
 
 # 4-point Gauss–Legendre on [0, 1]: exact for the degree-6 inertia integrands.
 _GX, _GW = np.polynomial.legendre.leggauss(4)
@@ -267,14 +267,9 @@ def elastic_force(elem, u, ud, *, geometric: bool = True):
 def beam_forces(k: BeamConstants2D, R, tw, twr, u, ud, udd, gravity, formulation):
     """−(F* + F) of one moderate-rotation element from its constants (the family's
     `forces`): inertia (linearized in (u, u̇, ü) for 'simplified', eq 19) plus elastic."""
-    if formulation == "simplified":
-        zero = jnp.zeros_like(u)
-        f0, df = jax.jvp(lambda a, b, c: inertia_forces(k, R, tw, twr, a, b, c, gravity),
-                         (zero, zero, zero), (u, ud, udd))
-        f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
-    else:
-        f_tw, f_u = inertia_forces(k, R, tw, twr, u, ud, udd, gravity)
-    return f_tw, f_u + elastic_forces(k, u, ud, geometric=formulation != "linear")
+    return formulated_forces(
+        lambda a, b, c: inertia_forces(k, R, tw, twr, a, b, c, gravity),
+        lambda a, b, geo: elastic_forces(k, a, b, geometric=geo), u, ud, udd, formulation)
 
 
 class ModerateRotationBeam(LinkFamily):

@@ -39,7 +39,7 @@ import numpy as np
 from ..arrays import namespace
 from ..frames import mv, planar, tr
 from .beam2d import ModerateRotationBeam
-from .family import (LinkFamily, register_family, rigid_motion_acceleration,
+from .family import (LinkFamily, formulated_forces, register_family, rigid_motion_acceleration,
                      rigid_motion_velocity, twist_forces)
 
 _GX, _GW = np.polynomial.legendre.leggauss(2)
@@ -186,14 +186,9 @@ class ReissnerBeam(LinkFamily):
                                   b.alpha_m, b.beta_k, b.A, b.I, b.c, b.yield_strength)
 
     def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
-        if formulation == "simplified":
-            zero = jnp.zeros_like(u)
-            f0, df = jax.jvp(lambda a, b, c: inertia_force(data, R, tw, twr, a, b, c, gravity),
-                             (zero, zero, zero), (u, ud, udd))
-            f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
-        else:
-            f_tw, f_u = inertia_force(data, R, tw, twr, u, ud, udd, gravity)
-        return f_tw, f_u + elastic_force(data, u, ud, geometric=formulation != "linear")
+        return formulated_forces(
+            lambda a, b, c: inertia_force(data, R, tw, twr, a, b, c, gravity),
+            lambda a, b, geo: elastic_force(data, a, b, geometric=geo), u, ud, udd, formulation)
 
     def strain_energy(self, data, u, formulation):
         return strain_energy(data, u, geometric=formulation != "linear")

@@ -43,7 +43,8 @@ import numpy as np
 
 from ..arrays import namespace
 from ..frames import Frame, cross, moment, mv, rotation_vector, tr
-from .family import LinkFamily, register_family, rigid_motion_velocity
+from .beam2d import ModerateRotationBeam, _sum4
+from .family import LinkFamily, formulated_forces, register_family, rigid_motion_velocity
 
 # 4-point Gauss–Legendre on [0, 1]: exact for the degree-6 inertia integrands.
 _GX, _GW = np.polynomial.legendre.leggauss(4)
@@ -191,11 +192,6 @@ def element_constants(data) -> BeamConstants3D:
     return BeamConstants3D(N, X, W, bu, bv, bw, cv, cw, ct, Th, JW, EAl, EIzlw, EIylw, GJl, D)
 
 
-def _sum4(x):
-    """x[0] + x[1] + x[2] + x[3] (the Gauss points), unrolled: no reduction."""
-    return x[0] + x[1] + x[2] + x[3]
-
-
 def _dot(a, b):
     """Σ_k a[…, k] b[…, k] over the last axis (the 12 nodal coordinates)."""
     return jnp.sum(a * b, axis=-1)
@@ -259,14 +255,9 @@ def strain_energy_of(k: BeamConstants3D, u, *, geometric: bool = True):
 def beam_forces(k: BeamConstants3D, R, tw, twr, u, ud, udd, gravity, formulation):
     """−(F* + F) of one element from its constants (the family's `forces`): inertia
     (linearized in (u, u̇, ü) for 'simplified', eq 19) plus elastic."""
-    if formulation == "simplified":
-        zero = jnp.zeros_like(u)
-        f0, df = jax.jvp(lambda a, b, c: inertia_forces(k, R, tw, twr, a, b, c, gravity),
-                         (zero, zero, zero), (u, ud, udd))
-        f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
-    else:
-        f_tw, f_u = inertia_forces(k, R, tw, twr, u, ud, udd, gravity)
-    return f_tw, f_u + elastic_forces(k, u, ud, geometric=formulation != "linear")
+    return formulated_forces(
+        lambda a, b, c: inertia_forces(k, R, tw, twr, a, b, c, gravity),
+        lambda a, b, geo: elastic_forces(k, a, b, geometric=geo), u, ud, udd, formulation)
 
 
 class ModerateRotationBeam3D(LinkFamily):
@@ -308,8 +299,7 @@ class ModerateRotationBeam3D(LinkFamily):
     Data: ClassVar[type] = BeamElements3D
 
     def mesh(self, n_elem):
-        return np.arange(n_elem + 1) / n_elem, np.stack([np.arange(n_elem),
-                                                         np.arange(1, n_elem + 1)], axis=1)
+        return ModerateRotationBeam.mesh(self, n_elem)
 
     def fixed_dofs(self, n_nodes, reference):
         """'tangent': the root node fixed (6 slots); 'chord': the root's position and twist

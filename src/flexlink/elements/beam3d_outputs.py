@@ -54,6 +54,20 @@ def spatial_section_data(link, x_nodes, conn):
         yield_strength=f(getattr(link, "yield_strength", None)))
 
 
+def section_stresses(data, n0, t0, my, mz) -> dict:
+    """The stresses around a spatial section from its axial force n0 [N], torque t0 [N m] and
+    bending moments my, mz (2,) [N m] at the element's ends: sigma_top/sigma_bottom, the
+    largest and smallest fibre stress N/A ± |My| cz/Iy ± |Mz| cy/Iz, and von_mises at the
+    worst fibre with the torsion shear T c/J (c the larger fibre distance); NaN without the
+    section's geometry."""
+    bend = jnp.abs(my) * data.cz / data.Iy + jnp.abs(mz) * data.cy / data.Iz
+    sig = n0 / data.A
+    tau = jnp.abs(t0) * jnp.maximum(data.cy, data.cz) / data.J
+    return {"bending_moment": jnp.sqrt(my**2 + mz**2), "sigma_top": sig + bend,
+            "sigma_bottom": sig - bend,
+            "von_mises": jnp.sqrt((jnp.abs(sig) + bend)**2 + 3.0 * tau**2)}
+
+
 def beam_section_outputs(data, u, formulation):
     """Section results of one spatial beam element (`ModerateRotationBeam3D.section_info`;
     the stresses NaN without the section's geometry)."""
@@ -62,14 +76,8 @@ def beam_section_outputs(data, u, formulation):
     n0, t0, my0, mz0, e0 = section_resultants(data, k, u, 0.0, geometric=geo)
     _, _, my1, mz1, _ = section_resultants(data, k, u, 1.0, geometric=geo)
     my, mz = jnp.stack([my0, my1]), jnp.stack([mz0, mz1])
-    bend = jnp.abs(my) * data.cz / data.Iy + jnp.abs(mz) * data.cy / data.Iz
-    sig = n0 / data.A
-    tau = jnp.abs(t0) * jnp.maximum(data.cy, data.cz) / data.J
-    worst = jnp.abs(sig) + bend
     return {"axial_force": n0[None], "axial_strain": e0[None], "torque": t0[None],
             "shear_force_y": ((mz1 - mz0) / data.length)[None],
             "shear_force_z": (-(my1 - my0) / data.length)[None],
             "bending_moment_y": my, "bending_moment_z": mz,
-            "bending_moment": jnp.sqrt(my**2 + mz**2),
-            "sigma_top": sig + bend, "sigma_bottom": sig - bend,
-            "von_mises": jnp.sqrt(worst**2 + 3.0 * tau**2)}
+            **section_stresses(data, n0, t0, my, mz)}

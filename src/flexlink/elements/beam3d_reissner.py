@@ -41,8 +41,9 @@ import numpy as np
 from ..arrays import namespace
 from ..frames import cross, mm, mv, rotation_vector, tr, vee
 from .beam3d import ModerateRotationBeam3D
-from .family import (register_family, rigid_motion_acceleration, rigid_motion_velocity,
-                     twist_forces)
+from .beam3d_outputs import section_stresses
+from .family import (formulated_forces, register_family, rigid_motion_acceleration,
+                     rigid_motion_velocity, twist_forces)
 
 _GX, _GW = np.polynomial.legendre.leggauss(2)
 GAUSS_XI = np.asarray((_GX + 1) / 2)
@@ -239,14 +240,9 @@ class ReissnerBeam3D(ModerateRotationBeam3D):
                                     b.cy, b.cz, b.yield_strength)
 
     def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
-        if formulation == "simplified":
-            zero = jnp.zeros_like(u)
-            f0, df = jax.jvp(lambda a, b, c: inertia_force(data, R, tw, twr, a, b, c, gravity),
-                             (zero, zero, zero), (u, ud, udd))
-            f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
-        else:
-            f_tw, f_u = inertia_force(data, R, tw, twr, u, ud, udd, gravity)
-        return f_tw, f_u + elastic_force(data, u, ud, geometric=formulation != "linear")
+        return formulated_forces(
+            lambda a, b, c: inertia_force(data, R, tw, twr, a, b, c, gravity),
+            lambda a, b, geo: elastic_force(data, a, b, geometric=geo), u, ud, udd, formulation)
 
     def constants(self, data):
         return None
@@ -284,15 +280,10 @@ class ReissnerBeam3D(ModerateRotationBeam3D):
         g, k = strains(data, u, geometric=formulation != "linear")
         n0, t0 = data.EA * g[0], data.GJ * k[0]
         my, mz = jnp.full(2, data.EIy * k[1]), jnp.full(2, data.EIz * k[2])
-        bend = jnp.abs(my) * data.cz / data.Iy + jnp.abs(mz) * data.cy / data.Iz
-        sig = n0 / data.A
-        tau = jnp.abs(t0) * jnp.maximum(data.cy, data.cz) / data.J
         return {"axial_force": n0[None], "axial_strain": g[0][None], "torque": t0[None],
                 "shear_force_y": (data.GA * g[1])[None], "shear_force_z": (data.GA * g[2])[None],
                 "bending_moment_y": my, "bending_moment_z": mz,
-                "bending_moment": jnp.sqrt(my**2 + mz**2), "sigma_top": sig + bend,
-                "sigma_bottom": sig - bend,
-                "von_mises": jnp.sqrt((jnp.abs(sig) + bend)**2 + 3.0 * tau**2)}
+                **section_stresses(data, n0, t0, my, mz)}
 
     def centerline(self, data, u, xi):
         n, _ = _shape(xi)

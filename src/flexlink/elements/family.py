@@ -35,6 +35,7 @@ from __future__ import annotations
 import abc
 from typing import ClassVar
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -183,6 +184,19 @@ def family(name: str) -> LinkFamily:
         return FAMILIES[name]
     except KeyError:
         raise KeyError(f"no element family {name!r}; known: {', '.join(FAMILIES)}") from None
+
+
+def formulated_forces(inertia, elastic, u, ud, udd, formulation: str):
+    """−(F* + F) of one element in a formulation: inertia(u, u̇, ü) → (f_tw, f_u), linearized
+    in (u, u̇, ü) about zero for 'simplified' (eq 19), plus elastic(u, u̇, geometric) (f_u),
+    with the Green–Lagrange terms dropped for 'linear'."""
+    if formulation == "simplified":
+        zero = jnp.zeros_like(u)
+        f0, df = jax.jvp(inertia, (zero, zero, zero), (u, ud, udd))
+        f_tw, f_u = f0[0] + df[0], f0[1] + df[1]
+    else:
+        f_tw, f_u = inertia(u, ud, udd)
+    return f_tw, f_u + elastic(u, ud, formulation != "linear")
 
 
 def family_for(beam: str, dim: int) -> LinkFamily | None:

@@ -176,10 +176,9 @@ def point_moment_force(model: Model, q, body: int, node, m, follower: bool):
     body or link node: Q = (∂ω/∂q̇)ᵀ m. With ω = vee(Ṙ Rᵀ) and Ṙ Rᵀ skew,
     m · ω = ½ ⟨hat(m) R, Ṙ⟩, so Q is the vjp of the place rotation R(q) with ½ hat(m) R;
     a follower moment (`frame = 'body'`) is m in the place frame, R m in the ground."""
-    R0 = place_frame(model, q, body, node)
+    R0, pullback = jax.vjp(lambda x: place_frame(model, x, body, node), q)
     mg = R0 @ m if follower and m.shape[0] == 3 else m
-    cot = 0.5 * hat(mg) @ R0
-    return jax.vjp(lambda x: place_frame(model, x, body, node), q)[1](cot)[0]
+    return pullback(0.5 * hat(mg) @ R0)[0]
 
 
 def has_applied(model: Model) -> bool:

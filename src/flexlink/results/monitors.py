@@ -42,6 +42,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from ..programs import stored
+from ..frames import vee
 from ..elements.family import FAMILIES, family_for
 from ..errors import FlexlinkValidityWarning
 from ..keys import key as _key
@@ -207,8 +208,7 @@ def _node_rotations(model, q_hist):
                 if fr.R.shape[-1] == 2:
                     return jnp.arctan2(fr.R[1, 0], fr.R[0, 0])
                 # space: the angle of the rotation (log map), atan2(|sin θ axis|, cos θ)
-                v = 0.5 * jnp.stack([fr.R[2, 1] - fr.R[1, 2], fr.R[0, 2] - fr.R[2, 0],
-                                     fr.R[1, 0] - fr.R[0, 1]])
+                v = vee(fr.R)
                 c = 0.5 * (fr.R[0, 0] + fr.R[1, 1] + fr.R[2, 2] - 1.0)
                 return jnp.arctan2(jnp.sqrt(v @ v + 1e-300), c)
 
