@@ -37,14 +37,28 @@ def test_no_note_below_the_period_or_without_elastic_links():
     hm = highest_mode(model)
     assert time_step_note(model, 0.9 * hm.period) is None
     note = time_step_note(model, 1.1 * hm.period, rho_inf=1.0)
-    assert note and "aliased" in note and repr(hm.link) in note
-    assert "damped numerically" in time_step_note(model, 1.1 * hm.period, rho_inf=0.8)
+    assert note and "aliased" in note and repr(hm.link) in note and "rho_inf < 1" in note
+    # rho_inf < 1 damps the modes above the step's reach on purpose: nothing to say
+    assert time_step_note(model, 1.1 * hm.period, rho_inf=0.8) is None
+    assert time_step_note(model, 100 * hm.period, rho_inf=0.99) is None
     assert highest_mode(cantilever(elements=4).compile(formulation="rigid")) is None
 
 
 def test_run_warns_before_stepping_and_the_results_keep_the_note(tmp_path):
+    """At rho_inf = 1 only: the shipped spin-up beam (rho_inf = 0.9, its dt above the mesh's
+    shortest period) runs without the note."""
+    quiet = tmp_path / "spin_09.nc"
+    r = CliRunner().invoke(app, ["run", str(SPIN), "--t-end", "0.004", "-o", str(quiet),
+                                 "--quiet"])
+    assert r.exit_code == 0 and "highest mode the mesh resolves" not in r.output, r.output
+    assert "time_step_note" not in load_results(quiet).attrs
+    text = SPIN.read_text()
+    assert "rho_inf = 0.9" in text
+    model = tmp_path / "spin_rho1.toml"
+    model.write_text(text.replace("rho_inf = 0.9", "rho_inf = 1.0"))
     out = tmp_path / "spin.nc"
-    r = CliRunner().invoke(app, ["run", str(SPIN), "--t-end", "0.02", "-o", str(out), "--quiet"])
+    r = CliRunner().invoke(app, ["run", str(model), "--t-end", "0.02", "-o", str(out),
+                                 "--quiet"])
     assert r.exit_code == 0, r.output
     warn = [ln for ln in r.output.splitlines() if "highest mode the mesh resolves" in ln]
     assert warn and "warning: transient" in warn[0] and "'beam'" in warn[0], r.output

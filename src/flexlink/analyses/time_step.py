@@ -16,7 +16,10 @@ the order of the spin rate, small beside the element frequencies.
 A step dt above T_min does not follow those modes: generalized-α stays stable, damps them by
 the spectral radius ρ∞ (ρ∞ = 1: they keep their energy but ring at an aliased frequency).
 That is the usual and right choice where they carry no energy of interest (axial modes of a
-bending problem); `run` says so before stepping so that the choice is a conscious one.
+bending problem). With ρ∞ < 1 that damping is the integrator's purpose (generalized-α damps the
+modes above the step's Nyquist frequency on purpose), so `time_step_note` is silent; only at
+ρ∞ = 1, where those modes keep their energy and ring at an aliased frequency, does `run` say so
+before stepping, so that the choice is a conscious one.
 """
 from __future__ import annotations
 
@@ -105,17 +108,19 @@ def highest_mode(model: Model) -> HighestMode | None:
 
 def time_step_note(model: Model, dt: float, rho_inf: float = 1.0) -> str | None:
     """A warning text when the step `dt` [s] is above the shortest period the mesh of `model`
-    represents (`highest_mode`), saying what that means and how to change it; None when dt
-    resolves every mode, or the model has none."""
+    represents (`highest_mode`) and the integrator does not damp those modes (ρ∞ = `rho_inf`
+    ≥ 1: they ring aliased), saying what that means and how to change it; None when dt
+    resolves every mode, the model has none, or ρ∞ < 1 damps the unresolved modes numerically
+    on purpose (module doc)."""
+    if rho_inf < 1.0:
+        return None
     hm = highest_mode(model)
     if hm is None or dt <= hm.period:
         return None
     f_dt = 1.0 / (10.0 * dt)
-    fate = ("damped numerically by the integrator (rho_inf = %g)" % rho_inf if rho_inf < 1
-            else "not damped (rho_inf = 1) but aliased: they ring at a wrong frequency")
     return (f"dt = {dt:.3g} s is above the period of the highest mode the mesh resolves "
             f"({hm.period:.3g} s, {hm.omega / (2 * math.pi):.4g} Hz, from element {hm.element} "
             f"of {hm.link!r}): modes above about {f_dt:.3g} Hz (10 steps per period) are not "
-            f"followed, they are {fate}. That is right where they carry no energy of interest "
-            f"(e.g. axial modes); to follow every mode use dt <= {hm.period / 10:.2g} s or "
-            "longer elements")
+            "followed, and with rho_inf = 1 they are not damped either but aliased: they ring "
+            "at a wrong frequency. To damp them numerically give rho_inf < 1 (e.g. 0.9); to "
+            f"follow every mode use dt <= {hm.period / 10:.2g} s or longer elements")
