@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Callable
 
 import jax.numpy as jnp
@@ -13,7 +14,7 @@ from ..integrators.adjoint import NoAdjoint
 from ..integrators.codes import LOCKED, NON_FINITE, OK, Code
 from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..integrators.loop import initial as initial_state_of
-from ..integrators.loop import run_steps, step_count
+from ..integrators.loop import end_mismatch, run_steps, step_count
 from ..integrators.loop import trajectory as _trajectory
 from ..integrators.state import initial_state
 from ..model.derived import with_derived
@@ -28,7 +29,10 @@ from .redundancy import without_redundant_rows
 
 
 def check_settings(t0, t_end, dt, save_every):
-    """Raise one `ModelError` listing every bad run setting (dt, t_end, save_every)."""
+    """Raise one `ModelError` listing every bad run setting (dt, t_end, save_every); warn
+    (UserWarning, `flexlink.integrators.loop.end_mismatch`) when t_end − t0 is not a whole
+    number of saved blocks of save_every·dt, so that the run ends before t_end. A model file
+    refuses that case (`flexlink check`)."""
     problems = []
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         problems.append(Problem("simulation", f"dt must be a finite number > 0, got {dt!r}",
@@ -41,6 +45,9 @@ def check_settings(t0, t_end, dt, save_every):
                                 f"{save_every!r}", "save every k-th step with k ≥ 1"))
     if problems:
         raise ModelError(problems)
+    note = end_mismatch(t0, t_end, dt, save_every)
+    if note:
+        warnings.warn(f"simulation: {note}", UserWarning, stacklevel=3)
 
 
 def start(model: Model, t0: float, q0, qd0, *, assemble: bool, allow_redundant: bool,

@@ -15,6 +15,7 @@ step and the carry records the code, time, residual and iterations of the failur
 """
 from __future__ import annotations
 
+import math
 from typing import Callable, NamedTuple
 
 import equinox as eqx
@@ -50,9 +51,35 @@ class Carry(eqx.Module):
 
 def step_count(t0: float, t_end: float, dt: float, save_every: int = 1) -> int:
     """Steps of a run from t0 to t_end with step dt: round((t_end − t0)/dt), cut to a multiple
-    of save_every (whole saved blocks)."""
+    of save_every (whole saved blocks). The run ends at t0 + steps·dt, which is t_end only
+    where `end_mismatch` finds none."""
     n = int(round((t_end - t0) / dt))
     return n - n % save_every
+
+
+#: relative tolerance on (t_end − t0)/dt being a whole number of saved blocks (float noise
+#: of decimal inputs, e.g. 0.32 / 1e-4 = 3200.0000000000005)
+WHOLE_RTOL = 1e-9
+
+
+def end_mismatch(t0: float, t_end: float, dt: float, save_every: int = 1) -> str | None:
+    """None when t_end − t0 is a whole number of saved blocks of save_every·dt (to a relative
+    `WHOLE_RTOL`), else the sentence that says where the fixed-step run really ends
+    (t0 + `step_count`·dt) and the two nearest valid t_end values (a fixed-step scan cannot
+    shorten its last step)."""
+    blocks = (t_end - t0) / (dt * save_every)
+    k = round(blocks)
+    if abs(blocks - k) <= WHOLE_RTOL * max(1.0, abs(blocks)):
+        return None
+    t_last = t0 + step_count(t0, t_end, dt, save_every) * dt
+    lo, hi = math.floor(blocks), math.ceil(blocks)
+    block = dt * save_every
+    ends = [f"{t0 + m * block:.10g}" for m in (lo, hi) if m >= 1]
+    steps = (t_end - t0) / dt
+    what = f"{save_every} × dt = {save_every} × {dt:g} s" if save_every > 1 else f"dt = {dt:g} s"
+    return (f"t_end = {t_end:g} s is not a whole number of steps of {what} ((t_end − t0)/dt = "
+            f"{steps:.6g} steps): the fixed-step run would end at t = {t_last:.10g} s, not at "
+            f"t_end; give t_end = {' or '.join(ends)} s (or change dt or save_every)")
 
 
 def start_carry(model: Model, integ, st: State) -> Carry:

@@ -56,7 +56,10 @@ class TransientS(_AnalysisS):
     reference entry, docs/model-file.md)."""
 
     type: Literal["transient"] = key(unit="", doc="the analysis type")
-    t_end: Pos = key(unit="s", doc="the end time of the run (it starts at t = 0)")
+    t_end: Pos = key(unit="s", doc="the end time of the run (it starts at t = 0): a whole "
+                     "number of saved blocks, t_end = N·save_every·dt (to a relative 1e-9), "
+                     "else the file is refused with the two nearest valid values (a fixed "
+                     "step cannot end between steps)")
     dt: Pos = key(unit="s", doc="the time step (≤ t_end); a step that does not converge is "
                   "retried in sub-steps, see max_halvings")
     rho_inf: Annotated[float, Field(ge=0, le=1)] = key(
@@ -112,6 +115,11 @@ class TransientS(_AnalysisS):
     def _steps(self):
         if self.dt > self.t_end:
             raise ValueError(f"dt ({self.dt} s) is larger than t_end ({self.t_end} s)")
+        from ..integrators.loop import end_mismatch
+
+        note = end_mismatch(0.0, self.t_end, self.dt, self.save_every)
+        if note:
+            raise ValueError(note)
         return self
 
 
