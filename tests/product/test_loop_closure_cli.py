@@ -1,7 +1,7 @@
 """Loops that cannot close, through `flexlink check` and `flexlink run` (issue 11): an error
 (exit 2) for a loop of rigid bodies with the geometric reason and the crank angle, a warning
-(exit 0) with the strain where an elastic link would have to deform; the shipped examples pass
-without a warning."""
+(exit 0) with the strain where an elastic link would have to deform within its range (issue
+23: an error beyond it); the shipped examples pass without a warning."""
 import math
 from pathlib import Path
 
@@ -54,12 +54,21 @@ def test_four_bar_that_cannot_close_at_the_start_is_rejected_with_the_gap(tmp_pa
 
 
 def test_elastic_coupler_is_a_warning_and_check_passes(tmp_path):
-    p = _file(tmp_path, four_bar(crank=0.4, elastic_coupler=True), "elastic")
+    # crank 0.352: 2 mm beyond coupler + rocker, a strain of 0.57 %, within the 1 % range
+    p = _file(tmp_path, four_bar(crank=0.352, elastic_coupler=True), "elastic")
     r = runner.invoke(app, ["check", str(p)])
     assert r.exit_code == 0, r.output
     assert "warning: loop:" in r.output and "as a rigid mechanism" in r.output
     assert "coupler would have to deform to close it" in r.output
-    assert "strain of about 0.14" in r.output and ": OK" in r.output
+    assert "strain of about 0.0057" in r.output and ": OK" in r.output
+
+
+def test_elastic_coupler_strained_beyond_its_range_is_rejected(tmp_path):
+    p = _file(tmp_path, four_bar(crank=0.4, elastic_coupler=True), "elastic")
+    r = runner.invoke(app, ["check", str(p)])
+    assert r.exit_code == 2, r.output
+    assert "1 problem(s)" in r.output and ": OK" not in r.output
+    assert "strain of about 0.14" in r.output and "the links cannot carry it" in r.output
 
 
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
@@ -73,12 +82,12 @@ def test_shipped_examples_pass_check_without_a_warning(path):
 def test_run_of_an_elastic_loop_warns_and_stores_the_warning(tmp_path):
     from flexlink.io.netcdf import load_results
 
-    p = _file(tmp_path, four_bar(crank=0.4, elastic_coupler=True), "elastic")
+    p = _file(tmp_path, four_bar(crank=0.352, elastic_coupler=True), "elastic")
     out = tmp_path / "elastic.nc"
     r = runner.invoke(app, ["run", str(p), "--t-end", "0.0005", "--quiet", "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert "warning: loop:" in r.output and "assembled state at t = 0 s:" in r.output
     assert "coupler_joint angle" in r.output and "rad/s" in r.output
     ds = load_results(out)
-    assert "strain of about 0.14" in ds.attrs["loop_closure_warnings"]
+    assert "strain of about 0.0057" in ds.attrs["loop_closure_warnings"]
     assert ds.attrs["initial_crank_joint_angle"] == pytest.approx(0.3)

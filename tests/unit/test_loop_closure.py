@@ -22,8 +22,8 @@ THETA_LIM = math.acos((0.4**2 + 0.3**2 - 0.65**2) / (2 * 0.4 * 0.3))
 T_LIM = (THETA_LIM - 0.3) / 20.0       # driven at 20 rad/s from 0.3 rad
 
 
-def crank_too_long(elastic=False):
-    return four_bar(crank=0.4, elastic_coupler=elastic)
+def crank_too_long(elastic=False, crank=0.4):
+    return four_bar(crank=crank, elastic_coupler=elastic)
 
 
 def open_at_start(elastic=False):
@@ -89,18 +89,46 @@ def test_rigid_four_bar_that_cannot_close_at_the_start_is_an_error_with_the_gap(
     assert "better initial guess" not in text
 
 
-def test_elastic_coupler_makes_it_a_warning_with_the_strain():
+def test_elastic_coupler_strained_beyond_its_family_range_is_an_error():
+    # closing needs 0.05 m of 0.35 m, 14 %: far beyond the 1 % of 'moderate_rotation'
     rep = loop_closure(crank_too_long(elastic=True))
+    assert not rep.warnings
+    (f,) = rep.errors
+    assert f.links == ("coupler",) and f.time == pytest.approx(T_LIM, abs=1e-6)
+    assert f.strain == pytest.approx(0.05 / 0.35, rel=1e-3) and f.beyond_limit
+    assert f.limit.link == "coupler" and f.limit.strain == 0.01
+    assert "coupler would have to deform" in f.message and "strain of about 0.14" in f.message
+    assert "above the strain range of the element family of link 'coupler', beam = " \
+        "'moderate_rotation' (|ε| ≤ 0.01, 1 %)" in f.message
+    assert "the links cannot carry it" in f.message
+    assert "change the lengths of the loop (" in f.fix and "coupler 0.35 m" in f.fix
+
+
+def test_elastic_coupler_within_its_range_is_a_warning_with_the_strain():
+    # crank 0.352: the pin reaches 0.652 m from the rocker pivot, 2 mm beyond coupler + rocker,
+    # a strain of 0.57 % (< 1 %) from cos θ = (0.352² + 0.3² − 0.65²) / (2 · 0.352 · 0.3)
+    theta = math.acos((0.352**2 + 0.3**2 - 0.65**2) / (2 * 0.352 * 0.3))
+    rep = loop_closure(crank_too_long(elastic=True, crank=0.352))
     assert not rep.errors
     (f,) = rep.warnings
-    assert f.links == ("coupler",) and f.time == pytest.approx(T_LIM, abs=1e-6)
-    assert f.strain == pytest.approx(0.05 / 0.35, rel=1e-3)
-    assert "coupler would have to deform" in f.message and "strain of about 0.14" in f.message
+    assert f.time == pytest.approx((theta - 0.3) / 20.0, abs=1e-5)
+    assert f.strain == pytest.approx(0.002 / 0.35, rel=1e-3) and not f.beyond_limit
+    assert "coupler would have to deform" in f.message and "cannot carry" not in f.message
 
 
-def test_elastic_coupler_open_at_start_is_a_warning_and_assembles_stretched():
+def test_yield_strength_sets_the_limit_as_a_stress():
+    # the same 0.57 % within the family's range, but E·ε = 400 MPa > 250 MPa
+    m = crank_too_long(elastic=True, crank=0.352).replace("coupler", yield_strength=250e6)
+    (f,) = loop_closure(m).errors
+    assert f.limit.yield_strength == 250e6 and f.limit.strain == pytest.approx(250e6 / 70e9)
+    assert f.strain == pytest.approx(0.002 / 0.35, rel=1e-3)     # 400 MPa
+    assert (f"a stress E·ε of about {70e9 * f.strain / 1e6:.4g} MPa in link 'coupler' (E = "
+            "7e+10 Pa), above its yield_strength 250 MPa") in f.message
+
+
+def test_elastic_coupler_open_at_start_is_an_error_and_assembles_stretched():
     m = open_at_start(elastic=True)
-    (f,) = loop_closure(m).warnings
+    (f,) = loop_closure(m).errors                          # 14 % > 1 %
     assert f.time == 0.0 and f.strain == pytest.approx(0.05 / 0.35, rel=1e-6)
     model = m.compile()
     q, qd = assemble(model)
@@ -138,7 +166,7 @@ def test_general_loop_names_the_cut_joint_and_the_gap():
     # the slider's guide 0.2 m above the crank pivot: at crank angle 270 deg the crank pin is
     # 0.35 m from the guide line, beyond the 0.3 m rod
     m = slider_crank(elements=2).replace("guide", parent_at=(0.0, 0.2))
-    (f,) = loop_closure(m).warnings                       # the rod is elastic
+    (f,) = loop_closure(m).errors         # the rod is elastic, but 0.05 / 0.3 is beyond 1 %
     assert f.joint == "slider_pin" and f.gap == pytest.approx(0.05, rel=1e-3)
     assert "the attachment points of cut joint 'slider_pin' (on rod and slider)" in f.message
     assert "crank_joint at 270.00 deg" in f.message

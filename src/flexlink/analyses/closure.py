@@ -22,7 +22,13 @@ for any other loop the cut joint whose attachment points cannot meet and their g
 **Severity.** A loop of rigid bodies that cannot close cannot move: an *error* (a gap above
 `ASSEMBLY_TOL` = 1e-12 m, the tolerance `run` assembles to). A loop with elastic links can be
 closed by deforming them: a *warning*, with the strain that needs (gap / elastic length of the
-loop), when the gap exceeds 1e-6 of the loop's perimeter. Below that the strain is under about
+loop), when the gap exceeds 1e-6 of the loop's perimeter, and an *error* where that strain is
+beyond what its links carry (`closing_strain`: E·ε above a link's `yield_strength`, else the
+strain range of its element family): the links would yield, or leave the range of their
+strain measure, before the loop closed. That limit is applied in the plane (dim = 2), where
+the gap lies in the plane of the links and the mean axial strain is the measure (exact where
+the links lock in line); in space a gap out of the loop's plane (a tilted pin) is closed by
+bending at far less strain, so a spatial elastic loop stays a warning. Below that the strain is under about
 1e-6 (0.07 MPa in aluminium, 0.2 MPa in steel): an assembly offset (a pin placed to a few
 digits, a slightly tilted joint) that the links take up trivially, smaller than fabrication
 tolerances; `assemble` closes it with the least strain energy and the run goes on. A failure
@@ -50,6 +56,7 @@ from ..model.model import Model
 from ..model.topology import build_topology
 from ..spec import JOINT_TYPES
 from .assembly import ASSEMBLY_TOL, dependent_joints
+from .closing_strain import StrainLimit, loop_strain_limit
 from .loop_gap import LoopSolver
 from .loop_geometry import Loop, attachment_points, four_bar, grashof, loops, side
 from .redundancy import check_spatial_loops
@@ -68,7 +75,8 @@ class ClosureFinding:
         joint: the cut joint of the loop; severity: "error" or "warning"; message, fix: text.
         time: first time [s] it cannot close; drives: ((joint, value, unit), ...) there.
         gap: the largest closure gap [m] found; links: the elastic links of the loop;
-        strain: gap / elastic length of the loop (None for a rigid loop).
+        strain: gap / elastic length of the loop (None for a rigid loop); limit: the
+        `closing_strain.StrainLimit` of its links (None: a rigid loop, or links without one).
     """
 
     joint: str
@@ -80,6 +88,13 @@ class ClosureFinding:
     gap: float = 0.0
     links: tuple = ()
     strain: float | None = None
+    limit: StrainLimit | None = None
+
+    @property
+    def beyond_limit(self) -> bool:
+        """Whether closing the loop needs a strain beyond what its elastic links carry."""
+        return (self.strain is not None and self.limit is not None
+                and self.strain > self.limit.strain)
 
     def as_problem(self) -> Problem:
         """The finding as a `Problem` (item, message, fix)."""
@@ -224,9 +239,15 @@ def _loop_bodies(model: Model, loop: Loop) -> str:
     return ", ".join(model.top.bodies[b].name for b in bodies)
 
 
-def _finding(model, loop, t_fail, q_fail, worst, t_end) -> ClosureFinding:
+def _lengths(model: Model, loop: Loop) -> str:
+    """The loop's bodies with their lengths between the loop's joints ("crank 0.08 m, ...")."""
+    return ", ".join(f"{'ground' if b < 0 else model.top.bodies[b].name} {x:.4g} m"
+                     for b, x in zip(loop.bodies, loop.lengths))
+
+
+def _finding(model, loop, t_fail, q_fail, worst, t_end, limit=None) -> ClosureFinding:
     """The finding of a loop that cannot close from t_fail [s] (at q_fail); worst: (largest
-    gap [m], its time [s], its q)."""
+    gap [m], its time [s], its q); limit: the `StrainLimit` of its elastic links (or None)."""
     name = model.top.joints[loop.cut].name
     gap, t_w, q_w = worst
     what = f"the loop closed by {name!r} ({_loop_bodies(model, loop)})"
@@ -254,8 +275,17 @@ def _finding(model, loop, t_fail, q_fail, worst, t_end) -> ClosureFinding:
     msg = (f"{what} {when}: {reason}. The elastic link(s) {', '.join(loop.links)} would have "
            f"to deform to close it{after}: a gap of up to {gap:.4g} m, a strain of about "
            f"{strain:.2g} (gap / elastic length {loop.link_length:.4g} m in the loop)")
+    if limit is not None and strain > limit.strain:
+        msg += (f", {limit.exceeded(strain)}: the links cannot carry it, the loop cannot "
+                f"close{after}")
+        grashof_fix = fix[fix.index(";"):] if ";" in fix else ""
+        fix = (f"change the lengths of the loop ({_lengths(model, loop)}) so that it closes "
+               "as a rigid mechanism, or its joint places or drive's initial value, or limit "
+               "the drive to the range where the loop closes" + grashof_fix)
+        return ClosureFinding(name, "warning" if late else "error", msg, fix, t_fail, drives,
+                              gap, loop.links, strain, limit)
     return ClosureFinding(name, "warning", msg, "if that deformation is not intended, " + fix,
-                          t_fail, drives, gap, loop.links, strain)
+                          t_fail, drives, gap, loop.links, strain, limit)
 
 
 def _spatial(model, lps, q) -> tuple[list, tuple]:
@@ -316,11 +346,15 @@ def loop_closure(mech, *, t_end: float | None = None, samples: int = SAMPLES) ->
     tols = {n: ASSEMBLY_TOL if not lp.links else max(ELASTIC_GAP * lp.perimeter, ASSEMBLY_TOL)
             for n, lp in zip(names, lps)}
     by_name = dict(zip(names, lps))
+    # in space a gap may be closed by bending out of the loop's plane at far less strain than
+    # the mean axial strain (a tilted pin): the limit is applied to planar loops only
+    limits = {n: loop_strain_limit(mech, lp.links, top.dim) if lp.links and top.dim == 2
+              else None for n, lp in zip(names, lps)}
     near = solver.nearest(0.0, np.asarray(model.p.q0), restarts=4)
     open0 = [n for n in names if near.gaps[n] > tols[n]]
     if open0:
-        found = [_finding(model, by_name[n], 0.0, near.q, (near.gaps[n], 0.0, near.q), t_end)
-                 for n in open0]
+        found = [_finding(model, by_name[n], 0.0, near.q, (near.gaps[n], 0.0, near.q), t_end,
+                          limits[n]) for n in open0]
         return ClosureReport(tuple(names), 0.0, 1, tuple(sorted(found, key=_order)))
     notes = ()
     if top.dim == 3:
@@ -343,7 +377,7 @@ def loop_closure(mech, *, t_end: float | None = None, samples: int = SAMPLES) ->
         t_prev, q_prev = float(t), near.q
     for nm, (tf, nf) in first.items():
         w = worst[nm] if worst[nm][0] >= nf.gaps[nm] else (nf.gaps[nm], tf, nf.q)
-        found.append(_finding(model, by_name[nm], tf, nf.q, w, t_end))
+        found.append(_finding(model, by_name[nm], tf, nf.q, w, t_end, limits[nm]))
     return ClosureReport(tuple(names), window, n, tuple(sorted(found, key=_order)), notes)
 
 

@@ -11,6 +11,9 @@ from ..errors import Problem
 from ..spec import Mechanism
 
 
+_FINITE = " must be a finite number, got "
+
+
 def _walk(prefix: str, obj, out: list):
     if isinstance(obj, bool):
         return
@@ -30,9 +33,12 @@ def _walk(prefix: str, obj, out: list):
 
 
 def finite_values(mech: Mechanism, problems: list[Problem]) -> None:
-    """Append a problem for every non-finite number of the mechanism's items and gravity
-    that `problems` does not name yet (item and field)."""
+    """Append a problem for every non-finite number of the mechanism's items and gravity;
+    one that `problems` names already (item and field: "mass must be ≥ 0, got inf") is
+    replaced by it, so that the message says what is wrong with the value."""
     named = {(p.item, p.message.split(" ", 1)[0]) for p in problems}
+    said = {(p.item, p.message.split(" ", 1)[0]) for p in problems if _FINITE in p.message}
+    bad = set()
     found: list = []
     _walk("", tuple(mech.gravity), found)
     for path, v in found:
@@ -43,7 +49,11 @@ def finite_values(mech: Mechanism, problems: list[Problem]) -> None:
         _walk("", it, found)
         for path, v in found:
             field = path.split("[", 1)[0].split(".", 1)[0]
-            if (it.name, field) in named or (it.name, path) in named:
+            keys = {(it.name, field), (it.name, path)}
+            if keys & said:
                 continue
-            problems.append(Problem(it.name, f"{path} must be a finite number, got {v}",
+            bad |= keys & named
+            problems.append(Problem(it.name, f"{path}{_FINITE}{v}",
                                     f"give {path} a finite value (SI units)"))
+    problems[:] = [p for p in problems if (p.item, p.message.split(" ", 1)[0]) not in bad
+                   or _FINITE in p.message]

@@ -31,6 +31,7 @@ Checks (`Monitors` sets their thresholds; None switches one off):
 """
 from __future__ import annotations
 
+import difflib
 import math
 import warnings as _warnings
 from dataclasses import asdict, dataclass
@@ -130,7 +131,9 @@ def normalize_monitors(data: dict) -> tuple[dict, list[str]]:
     problems, out = [], {}
     for key, v in data.items():
         if key not in _MEANING:
-            problems.append(f"unknown key {key!r} (known: {', '.join(_MEANING)})")
+            near = difflib.get_close_matches(str(key).lower(), list(_MEANING), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            problems.append(f"unknown key {key!r}{hint} (known: {', '.join(_MEANING)})")
         elif v is False or v is None:
             out[key] = None
         elif v == _KEYWORD.get(key, object()):
