@@ -189,17 +189,8 @@ def _summary_transient(console, sol, ds, wall):
 def print_validity(console, sol) -> None:
     """Print the energy balance figures and every validity warning of a transient run."""
     bal = sol.energy_balance
-    if bal is not None and bal.scale > 0 and not bal.resolved:
-        console.print("  energy balance: not checked (drives, loads or damping do work between "
-                      "the saved states; save_every = 1 checks it)", markup=False)
-    elif bal is not None and bal.scale > 0:
-        text = (f"  energy balance: scale {bal.scale:.4g} J, unexplained "
-                f"{100 * bal.unexplained:.2g} %")
-        if bal.numerically_damped:
-            text += f", numerical dissipation {100 * bal.numerical_dissipation:.2g} %"
-        if bal.quadrature > 1e-3:
-            text += f" (quadrature of the work terms: ±{100 * bal.quadrature:.2g} %)"
-        console.print(text, markup=False)
+    if bal is not None and bal.scale > 0:                 # "energy check blind: …" or figures
+        console.print(f"  {bal.line()}", markup=False)
     for w in sol.warnings:
         console.print(f"  WARNING ({w.check}): {w.message}", style="bold yellow", markup=False)
         console.print(f"      what to do: {w.remedy}", style="yellow", markup=False)

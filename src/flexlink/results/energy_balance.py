@@ -24,6 +24,12 @@ in a drive torque) alias, which no estimate from the saved states can detect; a 
 work terms is then reported but not judged (`EnergyBalance.resolved`). Without drives, loads
 and damping the balance E(t) − E(0) needs no quadrature and is judged at any save_every.
 
+The check is blind (`EnergyBalance.blind`) where it is not resolved, or where the quadrature
+uncertainty of the work integrals reaches the share of the energy scale the check is to see
+(the energy monitor's 1 %): an unexplained energy of that size would hide in it. The summary
+line (`EnergyBalance.line`) then says so, with what to change, instead of an "unexplained"
+figure that means nothing.
+
 Not in the balance: the work of the loop-closing constraint forces (λᵀΓq̇, zero for ideal
 joints; a drift of the velocity constraints shows up in the remainder).
 """
@@ -43,6 +49,10 @@ from ..kane.residual import applied_force
 from .solution import _drive_forces
 
 
+#: the share of the energy scale the check is to see: the energy monitor's default limit
+BLIND_LIMIT = 0.01
+
+
 @dataclass
 class EnergyBalance:
     """The energy terms of a run over its saved times (each (n_s,) [J]) and their summary.
@@ -55,7 +65,7 @@ class EnergyBalance:
     resolve the power of the drives and loads); resolved: False where drives, loads or damping
     do work and not every step was saved (save_every > 1): what the power does between saved
     states is then unknown (oscillations faster than the saving alias), and the balance is
-    reported but not judged.
+    reported but not judged; save_every: the saved states' spacing in steps.
     """
 
     t: np.ndarray
@@ -70,6 +80,7 @@ class EnergyBalance:
     rho_inf: float | None = None
     quadrature: float = 0.0
     resolved: bool = True
+    save_every: int = 1
 
     @property
     def numerically_damped(self) -> bool:
@@ -104,12 +115,43 @@ class EnergyBalance:
         gained at ρ∞ < 1."""
         return self.created if self.numerically_damped else self.error
 
+    def blind(self, limit: float = BLIND_LIMIT) -> bool:
+        """True when the balance cannot see an unexplained energy of `limit` × scale [-]: not
+        `resolved`, or a quadrature uncertainty of the work terms ≥ limit (module doc)."""
+        return self.scale > 0 and (not self.resolved or self.quadrature >= limit)
+
+    def line(self, limit: float = BLIND_LIMIT) -> str:
+        """The one-line report of the balance (`flexlink run`): 'energy balance: scale …,
+        unexplained … %' with the numerical dissipation and the quadrature uncertainty, or,
+        where the check is `blind`, 'energy check blind: …' saying why and what to change."""
+        q = f"±{100 * self.quadrature:.2g} %"
+        if not self.resolved:
+            return ("energy check blind: the drives, loads or damping do work between the saved "
+                    f"states (save_every = {self.save_every}), which no sum over them "
+                    f"follows (quadrature error of the work terms {q} of the energy scale "
+                    f"{self.scale:.4g} J by the saved states alone); save every step "
+                    "(save_every = 1) to check the balance")
+        if self.quadrature >= limit:
+            fix = ("use a smaller dt" if self.save_every == 1 else
+                   "save more often (save_every = 1) or use a smaller dt")
+            return (f"energy check blind: quadrature error of the work terms {q} of the energy "
+                    f"scale {self.scale:.4g} J, not below the {100 * limit:.2g} % the check is "
+                    f"to see (unexplained {100 * self.unexplained:.2g} % means nothing); {fix}")
+        text = (f"energy balance: scale {self.scale:.4g} J, unexplained "
+                f"{100 * self.unexplained:.2g} %")
+        if self.quadrature > 0:
+            text += f" ({q} quadrature of the work terms)"
+        if self.numerically_damped:
+            text += f", numerical dissipation {100 * self.numerical_dissipation:.2g} %"
+        return text
+
     def summary(self) -> dict:
         """The figures of the balance as plain numbers (for results files and reports):
         scale [J], relative error, created, numerical dissipation, unexplained [-], and the
         final work and dissipation terms [J]."""
         return {"scale_J": float(self.scale), "rho_inf": self.rho_inf, "resolved": self.resolved,
                 "error": self.error, "created": self.created, "quadrature": self.quadrature,
+                "blind": self.blind(),
                 "numerical_dissipation": self.numerical_dissipation,
                 "unexplained": self.unexplained,
                 "work_drives_J": float(self.work_drives[-1]),
@@ -178,17 +220,16 @@ def _cumulative(t, p):
 
 def quadrature_uncertainty(t, p) -> float:
     """An estimate [J] of the error of the trapezoidal ∫ p dt over the saved times t: the
-    larger of (a) the largest difference between the sums over every saved state and over
-    every second one and (b) Σ |Δ²p| Δt / 12, the trapezoid's error term (Δt³/12) |p''| with
-    p'' from second differences and no cancellation between intervals — both O(Δt²) where the
-    samples resolve p; (b) stays of the size of p's unresolved oscillations (aliasing) where
-    they do not."""
+    largest difference, over the run, between the sums over every saved state and over every
+    second one. Where the samples resolve p that is about 3× the error of the finer sum (both
+    O(Δt²), Richardson); where p oscillates faster than every second sample resolves, it is of
+    the size of that oscillation's unknown share. (A sum of the intervals' error terms
+    (Δt³/12)|p''| without their cancellation grows with the run's length: 13 % of the energy
+    scale over 0.03 s of the crank-rocker saved at every step, whose balance closes to 1e-4,
+    and would call every long run blind.)"""
     if t.size < 3:
         return 0.0
-    halves = float(np.max(np.abs(_cumulative(t[::2], p[::2]) - _cumulative(t, p)[::2])))
-    d2 = np.abs(p[2:] - 2.0 * p[1:-1] + p[:-2])
-    curvature = float(np.sum(d2 * 0.5 * (t[2:] - t[:-2]))) / 12.0
-    return max(halves, curvature)
+    return float(np.max(np.abs(_cumulative(t[::2], p[::2]) - _cumulative(t, p)[::2])))
 
 
 def energy_balance(sol) -> EnergyBalance:
@@ -212,8 +253,9 @@ def energy_balance(sol) -> EnergyBalance:
     scale = float(np.max(kin + strain)) if kin.size else 0.0
     power = p_drives + p_loads - p_damp
     quad = quadrature_uncertainty(tt, power)
+    spacing = float(np.median(np.diff(tt))) / float(sol.dt) if tt.size > 1 else 1.0
     every_step = tt.size < 2 or float(np.max(np.diff(tt))) < 1.5 * float(sol.dt)
     return EnergyBalance(tt, kin, strain, grav, w_drives, w_loads, diss, rem, scale,
                          None if rho is None else float(rho),
                          quad / scale if scale > 0 else 0.0,
-                         every_step or not np.any(power != 0.0))
+                         every_step or not np.any(power != 0.0), max(1, round(spacing)))
