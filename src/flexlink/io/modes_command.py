@@ -2,6 +2,7 @@
 written to a modes file and drawn (a picture or an animation of one mode)."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .runner import EXIT_FAILED, EXIT_INPUT, EXIT_OK, load_checked, print_modes
@@ -49,13 +50,7 @@ def run_modes_command(console, model_file, *, n_modes: int | None = None,
         console.print(f"error: --mode must be 1..{res.n_modes}, got {mode}", style="red",
                       markup=False)
         return EXIT_INPUT
-    from ..results.dataset import to_dataset
-    from ..results.modal import mode_solution
-
-    sol = mode_solution(res, model, mode - 1)
-    ds = to_dataset(sol, mech, stresses=False, analysis=f"mode {mode}", loads=False)
-    ds.attrs["title"] = (f"mode {mode}: ω = {float(res.frequencies[mode - 1]):.6g} rad/s "
-                         f"(amplitude {sol.extra['amplitude']:.3g})")
+    ds, sol = mode_pictures_dataset(res, model, mech, mode)
     try:
         if picture is not None:
             from ..viz.plots import snapshot
@@ -71,3 +66,29 @@ def run_modes_command(console, model_file, *, n_modes: int | None = None,
         console.print(f"error: {exc}", style="red", markup=False)
         return EXIT_INPUT
     return EXIT_OK
+
+
+def mode_title(res, mode: int) -> str:
+    """The title of the drawings of mode `mode` (1-based) of a `ModalResult`: its number, its
+    frequency f [Hz] (ω [rad/s]) and its damping ratio ζ, e.g. 'mode 1: f = 206.6 Hz
+    (ω = 1298 rad/s), ζ = 0'."""
+    w = float(res.frequencies[mode - 1])
+    z = float(res.damping_ratio[mode - 1])
+    if math.isnan(w):
+        return f"mode {mode}: unstable"
+    zeta = "n/a" if math.isnan(z) else ("0" if z == 0.0 else f"{z:.3g}")
+    return f"mode {mode}: f = {w / (2 * math.pi):.5g} Hz (ω = {w:.5g} rad/s), ζ = {zeta}"
+
+
+def mode_pictures_dataset(res, model, mech, mode: int):
+    """(results Dataset, Solution) of one period of mode `mode` (1-based,
+    `flexlink.results.modal.mode_solution`) for the picture and animation commands; the
+    drawings are titled by `mode_title` (attribute ``frame_title``), not by a time."""
+    from ..results.dataset import to_dataset
+    from ..results.modal import mode_solution
+
+    sol = mode_solution(res, model, mode - 1)
+    ds = to_dataset(sol, mech, stresses=False, analysis=f"mode {mode}", loads=False)
+    ds.attrs["title"] = f"{mode_title(res, mode)} (amplitude {sol.extra['amplitude']:.3g})"
+    ds.attrs["frame_title"] = mode_title(res, mode)
+    return ds, sol

@@ -234,6 +234,21 @@ def scale_label(scale: float) -> str:
     return "true scale" if scale == 1 else f"deformation \u00d7{scale:g}"
 
 
+#: the colour of the bodies a drawing coloured by stress shows without one (rigid bodies, links
+#: without fibre stresses): a neutral grey, off the stress colormap (plasma has no greys)
+NO_STRESS_GREY = "#9a9a9a"
+
+
+def drawn_colors(shapes, stress) -> dict[str, str]:
+    """{body name: colour} of a drawing's shapes: one colour per body (`body_colors`), or,
+    coloured by stress (`stress` {link: |σ|}, not None), `NO_STRESS_GREY` for every body that
+    `stress` does not colour (the stressed links take their colour from the colormap)."""
+    colors = body_colors(len(shapes))
+    if stress is None:
+        return {sh.name: colors[sh.index] for sh in shapes}
+    return {sh.name: NO_STRESS_GREY for sh in shapes if sh.name not in stress}
+
+
 def body_colors(n: int) -> list[str]:
     """n distinct colours (hex) of a qualitative colormap (tab10, tab20 beyond ten bodies)."""
     import matplotlib

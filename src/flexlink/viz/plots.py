@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import body_colors, extent, scale_label, scene, stress_along
+from .geometry import drawn_colors, extent, scale_label, scene, stress_along
 from .symbols import joint_symbol
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -202,15 +202,15 @@ def draw_scene(ax, sc, k: int, *, title: str = "", lims=None, stress=None, norm=
     """Draw frame k of a `flexlink.viz.geometry.Scene` on `ax`: each body in its own colour
     (links as smooth centre lines with their nodes; rigid bodies as bars, blocks or
     polygons), every joint with its symbol (ground pivots, clamps, guides). `stress` {link:
-    (n_frames, n_points) |σ|} with a matplotlib `norm`: colour the links by stress instead.
-    Artists carry gids ``body:<name>``, ``ground:<joint>`` and ``joint:<joint>``."""
+    (n_frames, n_points) |σ|} with a matplotlib `norm`: colour the links by stress instead,
+    and every body without a stress (rigid bodies) `NO_STRESS_GREY`. Artists carry gids ``body:<name>``, ``ground:<joint>`` and ``joint:<joint>``."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon
 
     ax.clear()
-    colors = body_colors(len(sc.shapes))
+    colors = drawn_colors(sc.shapes, stress)
     for sh in sc.shapes:
-        col = colors[sh.index]
+        col = colors.get(sh.name)
         x, y = sh.x[k], sh.y[k]
         if sh.look == "curve":
             if stress is not None and sh.name in stress:
@@ -258,7 +258,12 @@ def stress_colouring(ds, sc, idx):
 
 
 def frame_title(ds, sc, i: int) -> str:
-    """Title of a drawing: model, time and the deformation scale ('deformation ×20')."""
+    """Title of a drawing: model, time and the deformation scale ('deformation ×20'); a
+    results file with a ``frame_title`` attribute (a mode's drawings: number, frequency,
+    damping) has that in place of the time."""
+    if ds.attrs.get("frame_title"):
+        return f"{ds.attrs.get('model_name', '')}   {ds.attrs['frame_title']}   " \
+               f"{scale_label(sc.scale)}"
     t = float(ds["time"].values[i])
     return f"{ds.attrs.get('model_name', '')}   t = {t:.4g} s   {scale_label(sc.scale)}"
 
@@ -279,7 +284,7 @@ def _colorbar(fig, ax, norm):
     import matplotlib
 
     sm = matplotlib.cm.ScalarMappable(norm=norm, cmap="plasma")
-    fig.colorbar(sm, ax=ax, shrink=0.8, label="|fibre stress| [Pa]")
+    fig.colorbar(sm, ax=ax, shrink=0.8, label="|fibre stress| [Pa]  (grey: rigid, no stress)")
 
 
 def draw(ax, ds, i: int, scale: float | None = None, lims=None, color: str = "body"):
