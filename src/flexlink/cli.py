@@ -284,6 +284,46 @@ def modes_cmd(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
                                        picture=picture, animate=animate))
 
 
+@app.command("sensitivity")
+def sensitivity_cmd(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
+                                                      help="model file (TOML) with a "
+                                                      "transient or sensitivity analysis"),
+                    param: list[str] = typer.Option([], "--param", metavar="PATH",
+                                                    help="a parameter to differentiate by, "
+                                                    "e.g. coupler.diameter, rocker.E, "
+                                                    "crank_joint.drive.speed (repeatable)"),
+                    of: Optional[str] = typer.Option(None, "--of", metavar="EXPRESSION",
+                                                     help="the response: a reduction of "
+                                                     "results-file variables, e.g. "
+                                                     "peak(coupler_fibre_stress), "
+                                                     "max(coupler_transverse[4]), "
+                                                     "final(rocker_joint_angle)"),
+                    mode: Optional[Literal["forward", "reverse"]] = typer.Option(
+                        None, "--mode", help="reverse (default: one backward pass) or "
+                        "forward (one pass per parameter)"),
+                    json_path: Optional[Path] = typer.Option(None, "--json", help="write "
+                                                             "value and gradient (JSON, "
+                                                             "atomically)"),
+                    analysis: Optional[str] = typer.Option(None, "--analysis", help="the "
+                                                           "analysis whose run is "
+                                                           "differentiated (default: the "
+                                                           "first sensitivity, else "
+                                                           "transient one)"),
+                    initial: Optional[str] = typer.Option(None, "--initial", help="override "
+                                                          "the run's initial state "
+                                                          "(undeformed, static, steady)"),
+                    t_end: Optional[float] = typer.Option(None, "--t-end", help="override "
+                                                          "the end time [s]")):
+    """Exact derivatives of one response of a model file's transient run (value, d value /
+    d parameter with units, relative sensitivities). Exit code 0: done; 2: bad input; 3: the
+    run failed."""
+    from .io.sensitivity_command import run_sensitivity_command
+
+    raise typer.Exit(run_sensitivity_command(_console(), model_file, param, of, mode=mode,
+                                             json_path=json_path, analysis=analysis,
+                                             initial=initial, t_end=t_end))
+
+
 @app.command()
 def plot(results: Path = typer.Argument(..., metavar="RESULTS",
                                        help="results file (.nc) from `flexlink run`"),

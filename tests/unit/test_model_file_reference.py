@@ -45,7 +45,7 @@ def test_every_table_and_tag_of_the_schema_is_in_the_reference():
         assert f'[[joint]] type = "{tag}"' in titles, tag
     for tag in DRIVE_LAWS:
         assert f'law = "{tag}"' in titles, tag
-    for tag in ("transient", "static", "modes"):
+    for tag in ("transient", "static", "modes", "sensitivity"):
         assert f'[[analysis]] type = "{tag}"' in titles, tag
     paths = {e.path for e in ref.entries()}
     assert set(FileS.model_fields) <= paths
@@ -90,7 +90,8 @@ def test_assembled_example_passes_flexlink_check(tmp_path):
     assert {type(j).__name__ for j in mech.items} >= {
         "RevoluteJoint", "PrismaticJoint", "ClampJoint", "PinSlotJoint", "SliderJoint",
         "JointLoad", "PointLoad", "SpringDamper", "Actuator", "Bushing"}
-    assert [a.type for a in analyses.values()] == ["transient", "static", "modes"]
+    assert [a.type for a in analyses.values()] == ["transient", "static", "modes",
+                                                   "sensitivity"]
 
 
 @pytest.mark.parametrize("law", sorted(ex.DRIVES))

@@ -15,8 +15,9 @@ discrete adjoint, exact to the Newton tolerance). S⁻¹ is applied matrix-free 
 preconditioned with the step's Newton matrix (derivative_solver='iterative') or by factoring
 the exact S at every step ('direct'). Reverse mode recomputes each step's linearization in the
 backward pass (`jax.checkpoint`), keeping only x*, the retry level and the Newton matrix per
-step. The start (loop assembly, static equilibrium) is made differentiable by one Newton
-correction with its matrix held constant.
+step. The start (loop assembly, the equilibrium start `initial` = "static" | "steady", the static
+equilibrium of modes) is made differentiable by one Newton correction with its matrix held
+constant (`flexlink.analyses.start_derivative`).
 """
 from __future__ import annotations
 
@@ -35,7 +36,6 @@ from ..integrators.codes import OK
 from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..integrators.loop import step_count, trajectory
 from ..integrators.state import initial_state
-from ..kane.constraints import constraint_jacobian, constraints, joint_block
 from ..kane.equations import with_prescribed
 from ..kane.residual import residual, tangent
 from ..model.derived import with_derived
@@ -45,26 +45,14 @@ from ..results.traced import TracedSolution
 from ..runtime import release_programs_if_needed
 from ..spec import Mechanism
 from .assembly import assemble
+from .initial_state import check_initial, equilibrium_start
 from .simulate import check_settings
+from .start_derivative import (assembly_correction, check_differentiable_start,
+                               start_correction, start_unknowns)
 from .static import solve_static
 
 DERIVATIVE_SOLVERS = ("iterative", "direct")
 _ADJOINT = {"iterative": "krylov", "direct": "direct"}
-
-
-def _assembly_correction(model: Model, t0, q_star, qd_star):
-    """Closed loops: positions and speeds assembled at q*, q̇* (concrete, from
-    `assembly.assemble`) made differentiable in the parameters by one least-squares Newton
-    correction on the free joint coordinates with the constraint Jacobian held constant."""
-    jb = joint_block(model)
-    if model.top.n_constraints == 0 or jb.size == 0:
-        return q_star, qd_star
-    t0 = jnp.asarray(t0, dtype=float)
-    q, qd, _ = with_prescribed(model, t0, q_star, qd_star, jnp.zeros_like(q_star))
-    pinv = jnp.linalg.pinv(jax.lax.stop_gradient(constraint_jacobian(model, q)[:, jb]))
-    q = q.at[jb].add(-pinv @ constraints(model, q))
-    qd = qd.at[jb].add(-pinv @ (constraint_jacobian(model, q) @ qd))
-    return q, qd
 
 
 def differentiable_trajectory(model: Model, dt: float, n_steps: int, *,
@@ -124,13 +112,18 @@ class _Objective:
     def __call__(self, x, aux):
         m = Model(top=self.top, p=self.fn(x), names=self.names)
         if self.analysis == "transient":
-            t0, dt, n_steps, save_every, integ, derivative_solver = self.settings
+            t0, dt, n_steps, save_every, integ, derivative_solver, initial, unknowns = \
+                self.settings
             # the concrete (assembled) start, carrying the derivatives of the model's initial
             # coordinates and speeds (a parameter such as 'shoulder.angle' moves the start)
             sg = jax.lax.stop_gradient
             q_s = aux[0] + (m.p.q0 - sg(m.p.q0))
             qd_s = aux[1] + (m.p.qd0 - sg(m.p.qd0))
-            q0, qd0 = _assembly_correction(m, t0, q_s, qd_s)
+            q0, qd0 = assembly_correction(m, t0, q_s, qd_s)
+            if initial != "undeformed":     # the equilibrium start, held coordinates from q0
+                q0, qd0 = start_correction(m, initial, t0, aux[2] + (q0 - sg(q0)),
+                                           aux[3] + (qd0 - sg(qd0)), unknowns=unknowns)
+                q0, qd0 = assembly_correction(m, t0, q0, qd0)   # Γ q̇ = 0 at the start
             sol = differentiable_trajectory(m, dt, n_steps, integrator=integ, t0=t0, q0=q0,
                                             qd0=qd0, save_every=save_every,
                                             derivative_solver=derivative_solver)
@@ -159,7 +152,8 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
                 dt: float | None = None, mode: str = "reverse", formulation: str = "coupled",
                 integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
                 save_every: int = 1, q=None, t: float = 0.0,
-                derivative_solver: str | None = None) -> SensitivityResult:
+                derivative_solver: str | None = None,
+                initial: str = "undeformed") -> SensitivityResult:
     """The value of a scalar `response` and its exact derivatives with respect to the named
     `parameters` (paths as in `flexlink.parameters`, e.g. 'rod.diameter').
 
@@ -175,6 +169,9 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         solved for the derivatives (`differentiable_trajectory`); default: 'iterative' in
         reverse mode, 'direct' in forward mode (the faster of the two in each, measured in
         benchmarks/gradient_cost.py).
+    initial: where the transient run starts, as `simulate(..., initial=)`: "undeformed",
+        "static" or "steady" (`flexlink.analyses.initial_state`); the equilibrium start is
+        differentiated too (`flexlink.analyses.start_derivative.start_correction`).
     Returns a `SensitivityResult`. Raises `SimulationError` if a step did not converge, and
     `ModelError` for unknown or non-differentiable parameters.
     """
@@ -199,9 +196,13 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         q_star, qd_star = model.p.q0, model.p.qd0
         if model.top.n_constraints:
             q_star, qd_star = (jnp.asarray(v) for v in assemble(model, t0, q_star, qd_star))
-        aux = (jnp.asarray(q_star), jnp.asarray(qd_star))
+        check_initial(model, initial)
+        check_differentiable_start(initial)
+        q_eq, qd_eq = (q_star, qd_star) if initial == "undeformed" else (
+            equilibrium_start(model, t0, q_star, qd_star, initial))
+        aux = tuple(jnp.asarray(v) for v in (q_star, qd_star, q_eq, qd_eq))
         settings = (t0, dt, step_count(t0, t_end, dt, save_every), save_every, integrator,
-                    derivative_solver)
+                    derivative_solver, initial, start_unknowns(model, initial, q_star))
     elif analysis == "modes":
         if model.top.n_constraints:
             raise ModelError([Problem("sensitivity", "frequency sensitivities are built for "

@@ -28,7 +28,7 @@ from ..spec import (ElasticLink, JointController, JointLoad, PointLoad, RigidBod
                     Visual)
 from . import reference_examples as ex
 from . import reference_spatial as sp
-from .schema import FileS, ModesS, StaticS, TransientS, _AnalysisS
+from .schema import FileS, ModesS, SensitivityS, StaticS, TransientS, _AnalysisS
 
 #: units that may be empty: keys whose value is not a number
 UNITLESS_TYPES = ("string", "boolean", "inline table", "table", "array of tables",
@@ -228,7 +228,8 @@ def tables() -> list[Table]:
                          ("tool_frame", ToolFrame), ("visual", Visual)):
         out.append(Table(f"[[{section}]]", section, cls, *s[section]))
     out.append(Table("[[analysis]]", "analysis", _AnalysisS, ex.ANALYSIS_INTRO, ""))
-    for tag, cls in (("transient", TransientS), ("static", StaticS), ("modes", ModesS)):
+    for tag, cls in (("transient", TransientS), ("static", StaticS), ("modes", ModesS),
+                     ("sensitivity", SensitivityS)):
         out.append(Table(f'[[analysis]] type = "{tag}"', f"analysis.{tag}", cls,
                          _first_paragraph(cls), ex.ANALYSES[tag], skip=_AnalysisS, level=3))
     out.append(Table("[monitors]", "monitors", Monitors, *s["monitors"]))

@@ -293,6 +293,15 @@ t = 0.0
 type = "modes"
 n_modes = 4
 ''',
+    "sensitivity": '''\
+[[analysis]]
+type = "sensitivity"
+t_end = 0.05
+dt = 1.0e-4
+initial = "static"
+parameters = ["rod.diameter", "crank_joint.drive.speed"]
+of = "peak(rod_fibre_stress)"
+''',
 }
 
 TOP_INTRO = (

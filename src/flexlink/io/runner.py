@@ -328,6 +328,12 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
                 if sol.failure is not None:
                     console.print(f"  FAILED: {sol.failure}", style="bold red", markup=False)
                     code = EXIT_FAILED
+            elif a.type == "sensitivity":    # value and gradient to <output>_<name>.json
+                from .sensitivity_command import run_sensitivity_analysis
+
+                code = max(code, run_sensitivity_analysis(console, path, mech, key, a, out,
+                                                          t_end))
+                continue
             elif a.type == "static":
                 st = solve_static(model, a.t, linear=a.linear)
                 ds = to_dataset(st, mech, model_file=path, model_sha256=sha,

@@ -11,6 +11,7 @@ reported with the same item names and line numbers.
 """
 from __future__ import annotations
 
+import difflib
 import json
 from typing import Annotated, Literal, Union
 
@@ -99,13 +100,16 @@ class TransientS(_AnalysisS):
     allow_redundant: bool = key(False, unit="", doc="run a loop whose joint-coordinate "
                                 "constraint block is rank deficient (closed by elastic "
                                 "coordinates only)")
-    initial: Literal["undeformed", "static", "steady"] = key(
+    initial: Literal["undeformed", "static", "steady", "quasi_static"] = key(
         "undeformed", unit="", doc='where the run starts: "undeformed" (elastic coordinates '
         'zero: straight unstressed links, the default), "static" (elastic links and the '
         "loops' dependent joint coordinates in static equilibrium under gravity and the loads "
-        'at t0, the degrees of freedom held at their initial values) or "steady" (open chains: '
+        'at t0, the degrees of freedom held at their initial values), "steady" (open chains: '
         "the elastic links in relative equilibrium at the initial speeds, e.g. centrifugally "
-        "stretched by a drive at constant speed)")
+        'stretched by a drive at constant speed) or "quasi_static" (the running state of a '
+        "driven mechanism, loops included: joint motion from the drives through the loops' "
+        "kinematics, elastic links in equilibrium with its inertia loads, with the elastic "
+        "rates of that quasi-static motion; no start-up ringing)")
 
     def integrator(self) -> GeneralizedAlpha:
         """The `GeneralizedAlpha` of these settings."""
@@ -150,8 +154,33 @@ class ModesS(_AnalysisS):
 INTEGRATOR_KEYS = ("rho_inf", "atol", "rtol", "atol_velocity", "atol_acceleration",
                    "rtol_acceleration", "rtol_force", "atol_force", "max_iter", "modified", "contraction", "max_halvings", "solver")
 
-AnalysisS = Annotated[Union[TransientS, StaticS, ModesS], Field(discriminator="type")]
-ANALYSIS_TYPES = ("transient", "static", "modes")
+
+class SensitivityS(TransientS):
+    """Exact derivatives of one response of a transient run with respect to named parameters
+    (`flexlink.sensitivity`): the run of the transient keys (t_end, dt, save_every, initial,
+    the integrator's keys, formulation: every key of [[analysis]] type = "transient"), the
+    response `of` (a reduction of results-file variables, `flexlink.results.expressions`) and
+    the `parameters`; `flexlink run` prints value, gradient and relative sensitivities with
+    units and writes them to <output>_<name>.json."""
+
+    type: Literal["sensitivity"] = key(unit="", doc="the analysis type")
+    parameters: Annotated[list[str], Field(min_length=1)] = key(
+        unit="", type_text="array of strings (parameter paths)", doc="the parameters to "
+        "differentiate by, as paths ITEM.FIELD (`flexlink.parameters`), e.g. "
+        '["coupler.diameter", "rocker.E", "crank_joint.drive.speed"]')
+    of: str = key(unit="", doc='the response: a reduction of a results-file variable, e.g. '
+                  '"peak(coupler_fibre_stress)" (max |σ| over nodes, fibres and time), '
+                  '"max(coupler_transverse[4])", "final(rocker_joint_angle)"; reductions peak, '
+                  "max, min, mean, final, initial, optionally over = time "
+                  "(`flexlink.results.expressions`)")
+    mode: Literal["reverse", "forward"] = key("reverse", unit="", doc="'reverse' (one "
+                                              "backward pass for all parameters) or "
+                                              "'forward' (one pass per parameter); both exact")
+
+
+AnalysisS = Annotated[Union[TransientS, StaticS, ModesS, SensitivityS],
+                      Field(discriminator="type")]
+ANALYSIS_TYPES = ("transient", "static", "modes", "sensitivity")
 
 
 def _section(name: str, what: str):
@@ -242,7 +271,8 @@ def tag_classes() -> dict:
     """Every tag of the schema (joint types, drive laws, analyses) → its class."""
     out = {t: c for t, c in DRIVE_LAWS.items()}
     out.update(JOINT_TYPES)
-    out.update({"transient": TransientS, "static": StaticS, "modes": ModesS})
+    out.update({"transient": TransientS, "static": StaticS, "modes": ModesS,
+                "sensitivity": SensitivityS})
     return out
 
 
@@ -295,16 +325,30 @@ def _loc_text(loc) -> str:
     return "".join(parts)
 
 
-def known_keys(section, loc) -> str:
-    """The keys a table at `loc` of `section` takes (for 'unknown key' messages)."""
+def known_key_names(section, loc) -> list[str]:
+    """The keys (sorted) a table at `loc` of `section` takes; [] where not known."""
     tags = tag_classes()
     cls = {"file": FileS, **{k: v for k, v in SECTIONS.items() if v is not None}}.get(section)
     for p in loc[:-1]:
         if isinstance(p, str) and p in tags:
             cls = tags[p]
     if cls is None or not hasattr(cls, "model_fields"):
-        return "see the documentation (docs/model-file.md)"
-    return ", ".join(sorted(cls.model_fields))
+        return []
+    return sorted(cls.model_fields)
+
+
+def known_keys(section, loc) -> str:
+    """The keys a table at `loc` of `section` takes (for 'unknown key' messages)."""
+    return (", ".join(known_key_names(section, loc))
+            or "see the documentation (docs/model-file.md)")
+
+
+def did_you_mean(word: str, known) -> str | None:
+    """The known name closest to `word` (difflib, case-insensitive), None where none is
+    close: the suggestion of an 'unknown key' message."""
+    by_lower = {k.lower(): k for k in known}
+    close = difflib.get_close_matches(str(word).lower(), list(by_lower), n=1, cutoff=0.6)
+    return by_lower[close[0]] if close else None
 
 
 def describe(err: dict, section: str) -> tuple[str, str]:
@@ -323,9 +367,12 @@ def describe(err: dict, section: str) -> tuple[str, str]:
                     f"add `{key} = ...` inside {parent} of this {section}")
         return f"required key {loc!r} is missing", f"add `{loc} = ...` to this {section}"
     if t == "extra_forbidden":
-        return (f"unknown key {loc!r} (given {fmt(given)})",
-                f"remove it or correct the spelling; known keys: "
-                f"{known_keys(section, err['loc'])}")
+        near = did_you_mean(err["loc"][-1], known_key_names(section, err["loc"]))
+        return (f"unknown key {loc!r} (given {fmt(given)})"
+                + (f"; did you mean {near!r}?" if near else ""),
+                (f"rename it to {near!r}, or remove it" if near else
+                 "remove it or correct the spelling") +
+                f"; known keys: {known_keys(section, err['loc'])}")
     if t in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         op = {"greater_than": ">", "greater_than_equal": "≥", "less_than": "<",
               "less_than_equal": "≤"}[t]
