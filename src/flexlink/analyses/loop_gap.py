@@ -282,3 +282,31 @@ def close_elastically(model: Model, q, qd, *, tol: float = 1e-12, max_iter: int 
         q[jb] += dj
         q[el] += de
     return None
+
+
+
+def geometry_gap(model: Model, t_end: float, q, rel: float = 1e-6, t0: float = 0.0,
+                 samples: int = 60):
+    """Whether the geometry keeps a loop open somewhere in [t0, t_end] [s] (a run that failed
+    at t_end, at q): the least-squares closure of the loops with the links undeformed (the
+    free elastic coordinates set to zero) at `samples` + 1 times from t_end back to t0, each
+    from the previous one (the first from q's joint coordinates). Returns (cut joint, gap [m],
+    gap / elastic length of the loop or None for a rigid loop, time [s]) of the widest gap
+    above `rel` × the loop's perimeter, or None where the joint angles close every loop at
+    every sampled time (then the failure is not the geometry's)."""
+    from .loop_geometry import loops
+
+    if not model.top.cut_joints:
+        return None
+    guess = np.array(q, dtype=float)
+    guess[elastic_block(model)] = 0.0
+    solver, lps, worst = LoopSolver(model), loops(model), None
+    for t in np.linspace(float(t_end), float(t0), samples + 1):
+        near = solver.nearest(float(t), guess, restarts=1)
+        guess = near.q
+        for lp in lps:
+            name = model.top.joints[lp.cut].name
+            gap = near.gaps.get(name, 0.0)
+            if gap > max(rel * lp.perimeter, 1e-12) and (worst is None or gap > worst[1]):
+                worst = (name, gap, gap / lp.link_length if lp.links else None, float(t))
+    return worst

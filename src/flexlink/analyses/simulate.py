@@ -25,6 +25,7 @@ from ..runtime import release_programs_if_needed
 from .assembly import assemble as _assemble
 from .assembly import check_redundancy, dependent_joints
 from .initial_state import check_initial, equilibrium_start
+from .loop_gap import geometry_gap
 from .redundancy import without_redundant_rows
 
 
@@ -84,16 +85,31 @@ def failure_error(model: Model, code: int, q_last, *, time: float, residual: flo
     """The `SimulationError` of a run that stopped with `code` at `time` (the message and
     remedy of the code, the joints involved where the mechanism locks)."""
     what = Code(code).message
+    names = []
     if model.top.n_constraints and not allow_redundant:
         ratio, names = dependent_joints(model, q_last, threshold=0.05)
         if names:
             what = (f"the mechanism locks or reaches a singular configuration "
                     f"(σ_min/σ_max = {ratio:.1e} of the joint-coordinate constraint block); "
                     f"joints involved: {', '.join(names)}")
+    open_loop = geometry_gap(model, time, q_last) if model.top.cut_joints else None
+    geometry = []
+    if open_loop is not None:      # the geometry first: no step size or retry helps then
+        joint, gap, strain, t_open = open_loop
+        what = (f"the loop closed by {joint!r} cannot close as a rigid mechanism (at t = "
+                f"{t_open:.6g} s its attachment points stay {gap:.4g} m apart at best"
+                + (f", a strain of about {strain:.2g} of its elastic links" if strain else "")
+                + f"); {what}")
+        geometry = [Remedy("change the lengths or joint places of the loop, or limit its "
+                           "drive to the range where it closes (`flexlink check` names the "
+                           "geometric reason: a four-bar that is not Grashof locks)")]
     if code == LOCKED:
+        # allow_redundant only for a loop that is redundant, not for one the geometry locks
+        rem = tuple(r for r in Code(code).remedies
+                    if r.key != "analysis.allow_redundant" or (not geometry and names))
         return SimulationError(what, time=time, residual=residual, iterations=iterations,
-                               remedies=Code(code).remedies)
-    remedies = [Remedy(f"reduce dt (now {dt:g} s)", "analysis.dt"),
+                               remedies=geometry + list(rem))
+    remedies = geometry + [Remedy(f"reduce dt (now {dt:g} s)", "analysis.dt"),
                 Remedy(f"allow more sub-step retries (max_halvings, now {integ.max_halvings})",
                        "analysis.max_halvings")]
     if code != NON_FINITE:
