@@ -20,10 +20,17 @@
   speeds with zero accelerations), elastic speeds and accelerations zero. A beam spun by a
   drive at constant speed at t0 starts in its centrifugally stiffened state. Open chains only:
   a closed loop has no relative equilibrium in general.
+* ``"quasi_static"``: the running state of a driven mechanism, loops included
+  (`running_state.quasi_static`): the joint coordinates, speeds and accelerations from the
+  drives through the loops' kinematics, the elastic coordinates in equilibrium with the inertia
+  loads of that motion, and the elastic rates of that quasi-static motion (its time derivative),
+  so a driven run starts without the ringing of straight links suddenly loaded by inertia.
+  Undriven degrees of freedom are held at their initial values and speeds while it is solved.
 
 The run then starts from that q with the given joint speeds (elastic speeds zero; loops'
 speeds made consistent again, Γ q̇ = 0) and consistent accelerations, as from an undeformed
-start. The equilibrium is solved by `static.solve_static` (``hold=``, ``speeds=``), i.e. the one
+start; "quasi_static" starts with the speeds of the quasi-static path. The equilibria are
+solved by `static.solve_static` (``hold=``, ``speeds=``), i.e. the one
 Newton of `flexlink.integrators.newton`.
 """
 from __future__ import annotations
@@ -39,7 +46,7 @@ __all__ = ["INITIAL_STATES", "check_initial", "dependent_coordinates", "elastic_
            "equilibrium_start"]
 
 #: the values of `simulate(..., initial=)` and of the [[analysis]] key ``initial``
-INITIAL_STATES = ("undeformed", "static", "steady")
+INITIAL_STATES = ("undeformed", "static", "steady", "quasi_static")
 
 
 def check_initial(model: Model, initial: str) -> None:
@@ -48,15 +55,16 @@ def check_initial(model: Model, initial: str) -> None:
     if initial not in INITIAL_STATES:
         raise ModelError([Problem("analysis.initial", f"initial must be one of "
                                   f"{', '.join(repr(s) for s in INITIAL_STATES)}, got "
-                                  f"{initial!r}", 'write initial = "undeformed", "static" or '
-                                  '"steady"')])
+                                  f"{initial!r}", 'write initial = "undeformed", "static", '
+                                  '"steady" or "quasi_static"')])
     if initial == "steady" and model.top.n_constraints:
         cuts = ", ".join(repr(model.top.joints[j].name) for j in model.top.cut_joints)
         raise ModelError([Problem("analysis.initial", f'initial = "steady" needs an open '
                                   f"chain; this model has closed loops (cut joints {cuts}), "
                                   "which have no relative equilibrium in general",
-                                  'choose initial = "static" (elastic links and the loop in '
-                                  'static equilibrium) or initial = "undeformed"')])
+                                  'choose initial = "quasi_static" (the running state of a '
+                                  'driven loop), "static" (elastic links and the loop in static '
+                                  'equilibrium) or "undeformed"')])
 
 
 def elastic_coordinates(model: Model) -> list[int]:
@@ -86,7 +94,8 @@ def dependent_coordinates(model: Model, q) -> tuple[list[int], list[int]]:
 def equilibrium_start(model: Model, t0: float, q0, qd0, initial: str = "undeformed", *,
                       max_iter: int = 50, tol: float = 1e-12):
     """The start (q, q̇) (numpy, (n_full,) each) of a run from an assembled (q0, q̇0) for the
-    `initial` state "undeformed" (q0, q̇0 unchanged), "static" or "steady" (module doc).
+    `initial` state "undeformed" (q0, q̇0 unchanged), "static", "steady" or "quasi_static"
+    (module doc).
 
     Raises:
         ModelError for an unknown `initial` or "steady" with loops (`check_initial`);
@@ -97,6 +106,13 @@ def equilibrium_start(model: Model, t0: float, q0, qd0, initial: str = "undeform
     q0, qd0 = np.array(q0, dtype=float), np.array(qd0, dtype=float)
     if initial == "undeformed":
         return q0, qd0
+    if initial == "quasi_static":
+        from .running_state import quasi_static
+
+        st = quasi_static(model, t0, q0, qd0, max_iter=max_iter, tol=tol)
+        if model.top.n_constraints:
+            return assemble(model, t0, st.q, st.qd)
+        return st.q, st.qd
     elastic = elastic_coordinates(model)
     dep, indep = dependent_coordinates(model, q0)
     if not elastic and not dep:

@@ -1,8 +1,19 @@
-"""Linearized modes about an equilibrium (static, or steady with drives at constant speed).
+"""Linearized modes about the running state of a mechanism (static equilibrium, steady rotation,
+or the quasi-static motion of a driven loop).
+
+The state: where the drives fix every joint coordinate (through the loops' kinematics), the
+quasi-static running state at t (`running_state.quasi_static`: joint coordinates, speeds and
+accelerations of the driven motion, every link's speed the loop's, the elastic links in
+equilibrium with its inertia loads, λ the joints' forces); else the equilibrium of
+`static.solve_static` (free joints found at rest, drives at their speed). At zero drive speed
+both are the static equilibrium.
 
 M δq̈ + (C + G) δq̇ + K δq = 0 with M, C + G (damping + gyroscopic), K (elastic + geometric +
-centrifugal) the exact tangents of Kane's residual (eq 25); loop constraints are eliminated with
-a null space N of the constraint Jacobian (δq = N η).
+centrifugal, and with loops the joint forces' own stiffness ∂(Γᵀλ)/∂q) the exact tangents of
+Kane's residual (eq 25) at (q, q̇, q̈); loop constraints are eliminated with a null space N of
+the constraint Jacobian (δq = N η). A loop driven at speed is a time-varying system: these are
+its frozen-time modes at t (the change of N along the motion left out), not a stability
+statement over a period.
 
 Two problems are solved and kept together row by row:
 
@@ -28,6 +39,7 @@ import numpy as np
 from ..programs import stored
 from ..errors import Remedy, SimulationError
 from ..kane.constraints import constraint_jacobian
+from ..kane.equations import iteration_matrix
 from ..kane.residual import tangent
 from ..model.model import Model
 from ..runtime import release_programs_if_needed
@@ -51,7 +63,8 @@ class ModalResult:
     complex_shapes: (n_full, n_modes) the displacement part of the full problem's ψ paired
         with each row (None without gyroscopic/damping terms).
     M, C, K: the matrices (free coordinates, constraints eliminated).
-    q: (n_full,) the state linearized about; equilibrium: what that state is, in words.
+    q, qd, qdd: (n_full,) the state linearized about (coordinates, speeds, accelerations);
+        equilibrium: what that state is, in words.
     gyroscopic: whether the velocity terms were included.
     """
 
@@ -66,6 +79,8 @@ class ModalResult:
     damped_frequencies: np.ndarray | None = None
     complex_shapes: np.ndarray | None = None
     q: np.ndarray | None = None
+    qd: np.ndarray | None = None
+    qdd: np.ndarray | None = None
     equilibrium: str = ""
     gyroscopic: bool = True
 
@@ -75,9 +90,15 @@ class ModalResult:
 
 
 @stored("modes_tangent")
-def _tangent(model, q, qd, t, weights):
-    """One compiled program for the three matrices: cK K + cC C + cM M at (q, q̇, t)."""
-    return tangent(model, q, qd, jnp.zeros_like(q), t, weights[0], weights[1], weights[2])
+def _tangent(model, q, qd, qdd, lam, t, weights):
+    """One compiled program for the three matrices: cK K + cC C + cM M at (q, q̇, q̈, t) over
+    the free coordinates, K with the constraint forces' own stiffness ∂(Γᵀλ)/∂q."""
+    if model.top.n_constraints:
+        nf = model.top.n_free
+        return iteration_matrix(model, q, qd, qdd, lam, t, weights[0], weights[1],
+                                weights[2])[:nf, :nf]
+    free = np.asarray(model.top.free, dtype=np.int32)
+    return tangent(model, q, qd, qdd, t, weights[0], weights[1], weights[2])[free]
 
 
 @stored("modes_gamma")
@@ -85,8 +106,10 @@ def _gamma(model, q):
     return constraint_jacobian(model, q)
 
 
-def _matrices(model, q, qd, t):
-    args = (model, jnp.asarray(q), jnp.asarray(qd), jnp.asarray(t, dtype=float))
+def _matrices(model, q, qd, qdd, lam, t):
+    """(M, C, K) over the free coordinates and Γ (n_c, n_full) at the state."""
+    args = (model, jnp.asarray(q), jnp.asarray(qd), jnp.asarray(qdd), jnp.asarray(lam),
+            jnp.asarray(t, dtype=float))
     m, c, k = (np.asarray(_tangent(*args, jnp.asarray(w, dtype=float)))
                for w in ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)))
     return m, c, k, np.asarray(_gamma(model, jnp.asarray(q)))
@@ -150,9 +173,31 @@ def _pair(phi, mr, s, psi, tol_re):
 
 
 def _equilibrium(model: Model, t: float):
-    """The state to linearize about: `solve_static` at t, refused with a clear message where
-    the model has no equilibrium."""
+    """The state (q, q̇, q̈, λ, what) to linearize about: the quasi-static running state at t
+    where the drives fix every joint coordinate (through the loops), else the equilibrium of
+    `solve_static` at t; refused with a clear message where the model has none."""
+    from .assembly import assemble
+    from .initial_state import dependent_coordinates
+    from .running_state import quasi_static
+
+    q0, qd0 = assemble(model, t) if model.top.n_constraints else (model.p.q0, model.p.qd0)
+    _, held = dependent_coordinates(model, np.asarray(q0))
+    moving = any(abs(float(v)) > 0 for v in np.asarray(_drive_speeds(model, t)))
     try:
+        if not held:
+            st = quasi_static(model, t, q0, qd0)
+            how = (f"running_state.quasi_static, {st.iterations} Newton iterations, residual "
+                   f"{st.residual:.2e}")
+            if not moving:
+                what = f"static equilibrium at t = {t:g} s (drives at rest: {how})"
+            elif model.top.n_constraints:
+                what = (f"quasi-static running state at t = {t:g} s (joint motion from the "
+                        "drives through the loops' kinematics, elastic links in equilibrium "
+                        f"with its inertia loads: {how})")
+            else:
+                what = (f"steady state at t = {t:g} s with the drives at their speed (rotating "
+                        f"frame, the drives' accelerations included: {how})")
+            return st.q, st.qd, st.qdd, st.lam, what
         st = solve_static(model, t)
     except SimulationError as exc:
         raise SimulationError(
@@ -161,13 +206,22 @@ def _equilibrium(model: Model, t: float):
             remedies=[Remedy("a free joint with nothing to hold it under a load (a mechanism "
                              "that moves on its own) has no equilibrium: hold it with a drive or "
                              "a spring (joint_load stiffness), or remove the load"),
-                      Remedy("or linearize about a state you choose: "
+                      Remedy("linearize about a state you choose: "
                              "flexlink.modes(model, q=...)")]) from None
     spinning = any(abs(float(v)) > 0 for v in np.asarray(st.qd)[list(model.top.prescribed)])
     what = (f"steady state at t = {t:g} s with the drives at their speed (rotating frame)"
             if spinning else f"static equilibrium at t = {t:g} s")
-    return st.q, st.qd, (f"{what}: solve_static, {st.iterations} Newton iterations, residual "
-                         f"{st.residual:.2e}")
+    return st.q, st.qd, np.zeros_like(st.q), st.lam, (
+        f"{what}: solve_static, {st.iterations} Newton iterations, residual "
+        f"{st.residual:.2e}")
+
+
+def _drive_speeds(model: Model, t: float):
+    """The prescribed coordinates' speeds at t [rad/s or m/s]."""
+    from .static import equilibrium_motion
+
+    qd, _ = equilibrium_motion(model, jnp.asarray(t, dtype=float), "drives")
+    return np.asarray(qd)[list(model.top.prescribed)]
 
 
 def modes(model: Model, t: float = 0.0, *, q=None, gyroscopic: bool = True,
@@ -190,14 +244,13 @@ def modes(model: Model, t: float = 0.0, *, q=None, gyroscopic: bool = True,
 
     release_programs_if_needed()
     if q is None:
-        q, qd, what = _equilibrium(model, t)
+        q, qd, qdd, lam, what = _equilibrium(model, t)
     else:
         q = np.asarray(q, dtype=float)
-        qd = np.zeros_like(q)
+        qd, qdd, lam = np.zeros_like(q), np.zeros_like(q), np.zeros(model.top.n_constraints)
         what = f"the given state at t = {t:g} s (speeds zero)"
     free = np.asarray(model.top.free)
-    m, c, k, gam = _matrices(model, q, qd, t)
-    m, c, k = m[free], c[free], k[free]
+    m, c, k, gam = _matrices(model, q, qd, qdd, lam, t)
     nsp = (scipy.linalg.null_space(gam[:, free]) if model.top.n_constraints
            else np.eye(free.size))
     mr, cr, kr = (nsp.T @ x @ nsp for x in (m, c, k))
@@ -228,5 +281,6 @@ def modes(model: Model, t: float = 0.0, *, q=None, gyroscopic: bool = True,
                        damping_ratio=zeta[pick], shapes=full(phi[:, pick]), M=mr, C=cr, K=kr,
                        undamped_frequencies=w0[pick], damped_frequencies=wd[pick],
                        complex_shapes=None if cshapes is None else full(cshapes[:, pick]),
-                       q=np.asarray(q), equilibrium=what,
+                       q=np.asarray(q), qd=np.asarray(qd), qdd=np.asarray(qdd),
+                       equilibrium=what,
                        gyroscopic=bool(gyroscopic and np.any(cr != 0)))

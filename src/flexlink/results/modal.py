@@ -32,8 +32,8 @@ def modes_dataset(res, model, *, model_file: str | None = None):
     Dimensions ``mode`` (1, 2, ...), ``coordinate`` and ``<link>_node``. Variables:
     ``natural_frequency`` [rad/s], ``frequency`` [Hz], ``damping_ratio`` [1],
     ``damped_frequency`` [rad/s], ``undamped_frequency`` [rad/s], ``omega_squared`` [rad2/s2],
-    ``mode_shape`` (mode, coordinate; mass-normalized undamped shapes), ``q_equilibrium``
-    (coordinate) and per elastic link ``<link>_mode_<output>`` (mode, node: the shape's nodal
+    ``mode_shape`` (mode, coordinate; mass-normalized undamped shapes), ``q_equilibrium``,
+    ``qd_equilibrium``, ``qdd_equilibrium`` (coordinate: the state linearized about) and per elastic link ``<link>_mode_<output>`` (mode, node: the shape's nodal
     axial, transverse, rotation... in the link frame). Attributes: ``equilibrium``,
     ``gyroscopic``, provenance."""
     import xarray as xr
@@ -61,6 +61,12 @@ def modes_dataset(res, model, *, model_file: str | None = None):
                           "m/kg^0.5 or rad/(kg^0.5 m)", ("mode", "coordinate")),
         "q_equilibrium": var(res.q, "the state linearized about", "rad or m", ("coordinate",)),
     }
+    for name, v, long, unit in (("qd_equilibrium", res.qd, "the speeds of the state "
+                                 "linearized about", "rad/s or m/s"),
+                                ("qdd_equilibrium", res.qdd, "the accelerations of the state "
+                                 "linearized about", "rad/s2 or m/s2")):
+        if v is not None:
+            data[name] = var(v, long, unit, ("coordinate",))
     qz = np.concatenate([res.shapes, np.zeros((1, n))], axis=0)     # slot n_full: fixed (0)
     for lt in top.links:
         fam = top.families[lt.family]
