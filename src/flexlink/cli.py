@@ -201,6 +201,9 @@ _SWEEP_HELP = (
     "hub.drive.final_speed, tip_load.force[1], gravity[1] (see flexlink.parameters).\n\n"
     "Example: flexlink sweep examples/spin_up_beam.toml --param beam.EI=1e4:2e4:8 --t-end 2 "
     "-o sweep.nc\n\n"
+    "Over crank speed, three turns each: flexlink sweep examples/crank_rocker.toml --param "
+    "crank_joint.drive.speed=60:180:5 --periods 3 -o speeds.nc; then flexlink plot speeds.nc "
+    "coupler_fibre_stress --against crank_joint.drive.speed -o peak.png\n\n"
     "Exit code 0: every variant completed; 2: bad input (every problem listed, nothing run); "
     "3: some variants failed (their result codes are in the file, the others are written "
     "too).")
@@ -230,6 +233,13 @@ def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
                                          "smaller sweep is cut into one chunk per worker)"),
           t_end: Optional[float] = typer.Option(None, "--t-end", help="override the end time "
                                                 "of the transient analysis (seconds)"),
+          periods: Optional[int] = typer.Option(None, "--periods", metavar="N", help="run "
+                                                "every variant N periods of its drives "
+                                                "(2π/speed of a constant-speed crank): one dt "
+                                                "(the file's) and step count for all (the "
+                                                "longest variant's), each variant's states "
+                                                "kept to its own N periods, NaN after (file: "
+                                                "end_time, drive_period); not with --t-end"),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                                   help="run the chunks on "
                                                   "the Dask scheduler at tcp://HOST:PORT"),
@@ -248,7 +258,7 @@ def sweep(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
     raise typer.Exit(run_sweep_command(_console(), model_file, param, values, grid=grid,
                                        output=output, batch_size=batch_size, t_end=t_end,
                                        scheduler=scheduler, workers=workers, quiet=quiet,
-                                       strict=strict))
+                                       strict=strict, periods=periods))
 
 
 @app.command("modes")
@@ -350,9 +360,16 @@ def plot(results: Path = typer.Argument(..., metavar="RESULTS",
                                                 "indices like 0,3,5"),
          against: Optional[str] = typer.Option(None, "--against", help="sweep files: plot "
                                                "one number per variant (see --reduce) "
-                                               "against this parameter, e.g. rod.diameter"),
-         reduce: str = typer.Option("peak", "--reduce", help="with --against: peak (max of "
-                                    "the magnitude), max, min, final or mean over time")):
+                                               "against this parameter, e.g. rod.diameter; "
+                                               "the VARIABLE may be a link variable "
+                                               "(every node), or <link>_fibre_stress (both "
+                                               "fibres)"),
+         reduce: str = typer.Option("peak", "--reduce", metavar="HOW[:DIM,...]",
+                                    help="with --against: peak (max of the magnitude), max, "
+                                    "min, mean or final (time only) over every dimension but "
+                                    "variant (time, nodes, fibres), or over the DIMs named: "
+                                    "time, node, element, fibre or a file dimension, e.g. "
+                                    "peak:time,node")):
     """Plot named outputs over time (one panel each; a sweep file overlays its variants), one
     output against a sweep parameter, or a snapshot of the mechanism."""
     from .io.results_command import run_plot_command

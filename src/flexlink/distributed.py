@@ -103,7 +103,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
         text, label: the model file's content and its name.
         indices: (n,) the variants' global indices; values: {path: (n,) values} of them.
         settings: t_end, dt [s], save_every, rho_inf, formulation, initial of the transient
-            analysis.
+            analysis; periods (drive periods per variant, `flexlink.analyses.periods`).
         pad_to: run this many variants in the batch (copies of the last one fill it).
     Returns:
         {"indices", "t", "q", "qd", "qdd", "lam", "code", "fail_t", "its", "message", "pid"}
@@ -119,7 +119,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
     res = sweep(mech, vals, t_end=settings["t_end"], dt=settings["dt"],
                 save_every=settings["save_every"], formulation=settings["formulation"],
                 integrator=_integrator(settings), grid="zip",
-                initial=settings.get("initial", "undeformed"),
+                initial=settings.get("initial", "undeformed"), periods=settings.get("periods"),
                 allow_redundant=bool(settings.get("allow_redundant", False)),
                 batch_size=max(pad_to, n), monitors=None)
     res.warnings = variant_warnings(res, monitors, only=range(n), emit=False)
@@ -129,6 +129,7 @@ def run_chunk(text: str, label: str, indices: Sequence[int], values: Mapping[str
             "qd": res.qd[:n], "qdd": res.qdd[:n], "lam": res.lam[:n], "code": res.code[:n],
             "fail_t": res.failure_time[:n], "its": res.newton_iterations[:n],
             "message": list(res.message[:n]), "warnings": res.warnings[:n],
+            "period": res.period[:n], "end_time": res.end_time[:n],
             "datasets": datasets, "pid": os.getpid()}
 
 

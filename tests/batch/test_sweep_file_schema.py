@@ -45,8 +45,9 @@ def test_sweep_file_carries_every_output_of_the_run_file(tmp_path):
                             "-o", str(png)])
     assert r.exit_code == 0 and png.stat().st_size > 1000, r.output
     from flexlink.viz.plots import against_parameter
-    x, y, label, units = against_parameter(sw, "beam_tip_transverse", "beam.EI")
+    x, y, label, units, xlabel = against_parameter(sw, "beam_tip_transverse", "beam.EI")
     assert list(x) == [1.4e4, 2.0e4] and units == "m" and label.startswith("peak of")
+    assert xlabel == "beam.EI [N m²]"
     np.testing.assert_allclose(y, np.max(np.abs(sw["beam_tip_transverse"].values), axis=1))
     r = runner.invoke(app, ["plot", str(sweep_nc), "beam_tip_transverse", "--against",
                             "beam.EI", "-o", str(tmp_path / "peak.png")])

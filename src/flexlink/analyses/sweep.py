@@ -36,6 +36,8 @@ from ..results.solution import Solution
 from ..runtime import release_programs_if_needed
 from ..spec import Mechanism
 from .initial_state import check_initial
+from ..results.period_outputs import kept, period_variables
+from .periods import variant_ends
 from .simulate import check_settings, start_model
 
 
@@ -92,7 +94,9 @@ class SweepResult:
         models: the compiled Model of each variant; message: per-variant failure text;
         warnings: per variant, the validity monitors' findings (a list of `ValidityWarning`
         dicts, `ValidityWarning.as_dict`; empty lists where the monitors were off);
-        energy_balances: {variant: its `EnergyBalance`} where the monitors evaluated one.
+        energy_balances: {variant: its `EnergyBalance`} where the monitors evaluated one;
+        period, end_time: (n_var,) drive period and own end [s] of a sweep over drive periods
+        (NaN otherwise; states after the end are NaN, `flexlink.analyses.periods`).
     """
 
     parameters: dict[str, np.ndarray]
@@ -111,6 +115,8 @@ class SweepResult:
     message: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     energy_balances: dict = field(default_factory=dict)
+    period: np.ndarray | None = None
+    end_time: np.ndarray | None = None
 
     @property
     def n_variants(self) -> int:
@@ -130,6 +136,8 @@ class SweepResult:
         n = self.t.size
         if self.code[k] != OK:
             n = int(np.sum(np.isfinite(self.q[k, :, 0]))) if self.q.shape[2] else 0
+        if self.end_time is not None:
+            n = min(n, int(np.sum(kept(self.t, self.end_time[k]))))
         steps = int(round((self.t[n - 1] - self.t[0]) / self.dt)) if n else 0
         nq, nc = self.models[k].top.n_full, self.models[k].top.n_constraints
         sol = Solution(model=self.models[k], t=self.t[:n], q=self.q[k, :n, :nq],
@@ -173,6 +181,7 @@ class SweepResult:
                 if sol.t.size:
                     arr[k, :sol.t.size] = np.asarray(fn(sol), dtype=float)
             data[name] = (("variant", "time"), arr, {"long_name": name})
+        data.update(period_variables(self)[0])
         if self.warnings:
             data["validity_warnings"] = (
                 "variant", np.asarray([len(w) for w in self.warnings], dtype=np.int32),
@@ -186,7 +195,7 @@ class SweepResult:
             ds = ds.assign_coords(coordinate=("coordinate", list(model.top.coord_names)))
         ds.attrs.update({"title": f"flexlink sweep of {model.top.name}", "flexlink": __version__,
                          "jax": jax.__version__, "dt": self.dt,
-                         "parameters": ", ".join(self.parameters)})
+                         "parameters": ", ".join(self.parameters), **period_variables(self)[1]})
         return ds
 
 
@@ -209,8 +218,9 @@ def _structure_key(model: Model):
     return (model.top, model.names, treedef, tuple(np.shape(x) for x in leaves))
 
 
-def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_end: float,
-          dt: float, formulation: str = "coupled", integrator: GeneralizedAlpha | None = None,
+def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *,
+          t_end: float | None = None, dt: float, periods: int | None = None,
+          formulation: str = "coupled", integrator: GeneralizedAlpha | None = None,
           t0: float = 0.0, save_every: int = 1, grid: str = "product", batch_size: int = 64,
           allow_redundant: bool = False, initial: str = "undeformed",
           progress: Callable[[int, int], None] | None = None,
@@ -227,6 +237,8 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         batch_size: variants per vmapped batch (bounds memory; the last batch is padded, so
             every batch reuses one compiled program).
         progress: called as progress(finished variants, total) after each batch.
+        periods: run every variant this many periods of its drives (then t_end, default the
+            latest end, is the batch's run length; `flexlink.analyses.periods`).
         monitors: the validity monitors evaluated on every variant, as for `simulate`
             (`flexlink.results.monitors`; None: no checks); the findings are
             `SweepResult.warnings`, emitted as one `FlexlinkValidityWarning` per variant.
@@ -235,7 +247,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
         are invalid, before anything runs.
     """
     release_programs_if_needed()
-    check_settings(t0, t_end, dt, save_every)
+    check_settings(t0, t0 + dt * save_every if t_end is None else t_end, dt, save_every)
     if not isinstance(batch_size, int) or batch_size < 1:
         raise ModelError([Problem("sweep", f"batch_size must be an integer ≥ 1, got "
                                   f"{batch_size!r}", "give a positive batch size")])
@@ -246,6 +258,12 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
                                   "give every parameter at least one value")])
     integ = integrator or GeneralizedAlpha()
     mechs, models = build_variants(mechanism, vs, formulation)
+    period = ends = np.full(len(vs), np.nan)
+    if periods is not None:
+        period, ends, t_end = variant_ends(models, periods, t0, t_end, dt * save_every)
+    elif t_end is None:
+        raise ModelError([Problem("sweep", "no t_end", "give t_end [s] or periods=")])
+    check_settings(t0, t_end, dt, save_every)
     check_initial(models[0], initial)
     n_steps = step_count(t0, t_end, dt, save_every)
     n_var = len(vs)
@@ -269,6 +287,7 @@ def sweep(mechanism: Mechanism, parameters: Mapping[str, Sequence[float]], *, t_
             pad = chunk + [chunk[-1]] * (batch_shape(len(run), batch_size) - len(chunk))
             parts.append(_run_variants(models, pad, starts, integ, t0, dt, n_steps, save_every,
                                        allow_redundant)[len(chunk)])
+            parts[-1]["end_time"], parts[-1]["period"] = ends[chunk], period[chunk]
             done_count += len(chunk)
             if progress is not None:
                 progress(done_count, n_var)
@@ -336,13 +355,15 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
 
     parts: mappings with "indices" and "code" (n,), optional "fail_t" (n,), "message" (n,),
     and the states "q", "qd", "qdd", "lam" (n, n_s, ·) and "its" (n, n_s − 1), optional
-    "warnings" (n,) lists of validity findings."""
+    "warnings" (n,) lists of validity findings, "period" and "end_time" (n,) of a sweep over
+    drive periods (states after the saved time nearest end_time are NaN)."""
     n_s = t.size
     arr = {k: np.full((n_var, n_s, w), np.nan)
            for k, w in (("q", n_full), ("qd", n_full), ("qdd", n_full), ("lam", n_c))}
     code = np.zeros(n_var, dtype=np.int32)
     fail_t = np.full(n_var, np.nan)
     its = np.zeros((n_var, max(n_s - 1, 0)), dtype=np.int64)
+    period, end_time = np.full(n_var, np.nan), np.full(n_var, np.nan)
     message = [""] * n_var
     found: list = [[] for _ in range(n_var)]
     for part in parts:
@@ -352,6 +373,8 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
                 arr[k][ix, :, :part[k].shape[2]] = part[k]
         if "its" in part:
             its[ix] = part["its"]
+        for k, a in (("period", period), ("end_time", end_time)):
+            a[ix] = part.get(k, np.nan)
         code[ix] = part["code"]
         if "fail_t" in part:
             fail_t[ix] = np.where(np.asarray(part["code"]) != OK, part["fail_t"], np.nan)
@@ -364,9 +387,12 @@ def gather_variants(parts: Iterable[Mapping], n_var: int, t: np.ndarray, dt: flo
         bad = t > fail_t[k] - 0.5 * dt if np.isfinite(fail_t[k]) else np.ones(n_s, bool)
         for a in arr.values():
             a[k, bad] = np.nan
+    for k in np.nonzero(np.isfinite(end_time))[0]:     # after a variant's own drive periods
+        for a in arr.values():
+            a[k, ~kept(t, end_time[k])] = np.nan
     return {"t": t, "q": arr["q"], "qd": arr["qd"], "qdd": arr["qdd"], "lam": arr["lam"],
             "code": code, "failure_time": fail_t, "newton_iterations": its, "message": message,
-            "warnings": found}
+            "warnings": found, "period": period, "end_time": end_time}
 
 
 def _run_variants(models, ks, starts, integ, t0, dt, n_steps, save_every, allow_redundant):

@@ -7,8 +7,9 @@ from .runner import EXIT_INPUT, EXIT_OK
 
 
 def one_variant(ds, variant: int | None):
-    """A run-file view of a results file: variant `variant` of a sweep file (required there),
-    or the file itself. Raises ValueError saying what to give."""
+    """A run-file view of a results file: variant `variant` of a sweep file (required there;
+    of a sweep over drive periods, its times up to its own ``end_time``), or the file itself.
+    Raises ValueError saying what to give."""
     if "variant" not in ds.dims:
         if variant is not None:
             raise ValueError("--variant is for sweep files (this file has no variants)")
@@ -19,7 +20,12 @@ def one_variant(ds, variant: int | None):
 
         raise ValueError(f"this is a sweep file of {n} variants: pick one with --variant K "
                          f"(0..{n - 1}), e.g. {variant_label(ds, 0)}")
-    return ds.isel(variant=variant)
+    one = ds.isel(variant=variant)
+    if "end_time" in one and "time" in one.dims:        # flexlink.results.period_outputs
+        from ..results.period_outputs import kept
+
+        one = one.isel(time=kept(one["time"].values, float(one["end_time"].values)))
+    return one
 
 
 def run_plot_command(ds, path, variables, *, output=None, snapshot: bool = False,
@@ -43,6 +49,14 @@ def run_plot_command(ds, path, variables, *, output=None, snapshot: bool = False
                 pick = "[K]" if len(extra) == 1 else "[K, L]"
                 typer.echo(f"  {n}{pick + ' (' + ', '.join(extra) + ')' if extra else ''}  "
                            f"[{v.attrs.get('units', '')}]  {v.attrs.get('long_name', '')}")
+            if str(n).endswith("_sigma_top") and f"{str(n)[:-4]}_bottom" in ds:
+                link = str(n)[:-len("_sigma_top")]
+                typer.echo(f"  {link}_fibre_stress  [Pa]  both fibres (derived: along "
+                           f"'fibre', for --against)")
+        scalars = [f"{n} [{ds[n].attrs.get('units', '')}]" for n in ds.data_vars
+                   if set(ds[n].dims) <= {"variant"} and ds[n].dtype.kind == "f"]
+        if scalars:
+            typer.echo("scalars (one per variant in a sweep file): " + ", ".join(scalars))
         if output is None:
             return EXIT_OK
         typer.echo("error: name the variables to plot", err=True)

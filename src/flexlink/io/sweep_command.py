@@ -15,6 +15,7 @@ import numpy as np
 
 from ..distributed import auto_workers, check_workers, plan_sweep, sweep_file
 from ..errors import FlexlinkValidityWarning, ModelError, Problem
+from ..analyses.periods import with_periods
 from ..integrators.codes import describe
 from .netcdf import write_results
 from .runner import EXIT_FAILED, EXIT_INPUT, EXIT_OK, print_problems
@@ -129,10 +130,13 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                       values: Sequence[str] = (), *, grid: str = "product", output=None,
                       batch_size: int = 64, t_end: float | None = None,
                       scheduler: str | None = None, workers: int | str | None = "auto",
-                      quiet: bool = False, strict: bool = False) -> int:
+                      quiet: bool = False, strict: bool = False,
+                      periods: int | None = None) -> int:
     """What `flexlink sweep` does: parse the items, run `sweep_file` with a rich progress bar
     counting finished variants, write the Dataset atomically (`write_results`) and print a
-    summary (variants, completed / failed with their codes, wall time, variant-steps/s).
+    summary (variants, completed / failed with their codes, wall time, variant-steps/s, the
+    headline figures over the variants: `headline_summary`). `periods`: run every variant
+    that many periods of its drives (`flexlink.analyses.periods.with_periods`).
 
     Returns the exit code: 0 every variant completed; 2 bad input (every problem listed with
     its fix, nothing run); 3 some variants failed, or (strict) a validity monitor warned on a
@@ -151,6 +155,8 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
     try:
         workers = _workers(workers)
         plan = plan_sweep(path, sweep_params, grid=grid, t_end=t_end, batch_size=batch_size)
+        if periods is not None:
+            with_periods(plan, periods, t_end_given=t_end is not None)
         if workers not in (None, "auto") and scheduler is not None:
             raise ModelError([Problem("--scheduler/--workers", "give only one of them",
                                       "connect to a scheduler OR start local workers")])
@@ -168,7 +174,9 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
     if auto and scheduler is None:
         where += " (--workers auto)"
     console.print(f"[bold]sweep[/bold] of {path}: {n_var} variants of "
-                  f"{', '.join(sweep_params)} ({grid}), chunks of {batch_size}, {where}")
+                  f"{', '.join(sweep_params)} ({grid}), chunks of {batch_size}, {where}"
+                  + (f"; {periods} drive periods each (one dt, t_end {plan.settings['t_end']:.4g}"
+                     " s: the longest; each variant kept to its own periods)" if periods else ""))
     stats: dict = {}
     prog = None
     try:
@@ -216,6 +224,8 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                   f"wall time: {stats['wall_s']:.2f} s   "
                   f"({stats['variant_steps_per_s']:,.0f} variant-steps/s incl. compile)",
                   markup=False)
+    for line in headline_summary(ds):
+        console.print("  " + line, markup=False)
     console.print(f"  results: {p}", markup=False)
     found = json.loads(ds.attrs.get("warnings", "[]"))
     if found:
@@ -234,3 +244,27 @@ def run_sweep_command(console, model_file, params: Sequence[str] = (),
                           style="bold red", markup=False)
             return EXIT_FAILED
     return EXIT_OK if n_ok == code.size else EXIT_FAILED
+
+
+def headline_summary(ds) -> list[str]:
+    """Lines of the sweep summary: per headline scalar of the sweep file ``ds``
+    (`flexlink.results.headline`: a link's peak fibre stress and deflection, per variant) its
+    range over the completed variants and the variant of the largest, with where and when."""
+    ok = np.asarray(ds["code"].values) == 0 if "code" in ds else np.ones(ds.sizes["variant"], bool)
+    lines = []
+    for n in ds.data_vars:
+        n = str(n)
+        if not n.endswith(("_peak_fibre_stress", "_peak_deflection")) or \
+                ds[n].dims != ("variant",):
+            continue
+        v = np.where(ok, np.asarray(ds[n].values, dtype=float), np.nan)
+        if not np.any(np.isfinite(v)):
+            continue
+        k, u = int(np.nanargmax(v)), ds[n].attrs.get("units", "")
+        at = ", ".join(f"{w} = {float(ds[f'{n}_{w}'].values[k]):.4g} {unit}"
+                       for w, unit in (("x", "m"), ("time", "s")) if f"{n}_{w}" in ds)
+        pars = ", ".join(f"{c} = {float(ds[c].values[k]):.4g}" for c in ds.coords
+                         if ds[c].dims == ("variant",) and c != "variant")
+        lines.append(f"{n}: {np.nanmin(v):.4g} to {np.nanmax(v):.4g} {u}; largest in variant "
+                     f"{k} ({pars}) at {at}")
+    return lines

@@ -18,7 +18,9 @@ Variables (every one has ``units`` and ``long_name``):
 - per elastic link: ``<link>_axial``, ``<link>_transverse``, ``<link>_rotation`` (time, node)
   in the link frame; ``<link>_x``, ``<link>_y`` ground positions of the nodes;
   ``<link>_tip_axial``, ``<link>_tip_transverse`` (time); ``<link>_pose`` (time, pose);
-  and, with stresses, the section forces of `flexlink.results.stresses`;
+  and, with stresses, the section forces of `flexlink.results.stresses`; the headline scalars
+  ``<link>_peak_fibre_stress`` and ``<link>_peak_deflection`` with where and when
+  (`flexlink.results.headline`);
 - per rigid body: ``<body>_pose`` (time, pose), ``<body>_points_x``/``_y`` (time, point);
 - ``constraint_multipliers`` (time, constraint), ``newton_iterations`` (time);
 - where the energy balance was evaluated, its terms (`energy_histories`) [J];
@@ -61,6 +63,7 @@ from .._version import __version__
 from ..kane.kinematics import body_frame_list, nodal_vectors, parent_attachment, stack
 from ..spec import JOINT_TYPES, RigidBody
 from .drawing import drawing_variables
+from .headline import headline_variables
 from .load_outputs import load_histories
 from .reactions import reaction_histories
 from . import spatial_outputs as so
@@ -355,6 +358,7 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
         dv.update(stress_variables(link_stresses(model, q, mechanism), t))
 
     ds = xr.Dataset(dv, coords=coords)
+    ds = ds.assign(headline_variables(ds, [lt.name for lt in top.links]))  # results.headline
     integ = sol.integrator
     attrs = {
         "title": f"flexlink results of {top.name}",

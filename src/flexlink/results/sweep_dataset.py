@@ -14,9 +14,19 @@ import json
 import numpy as np
 
 from ..integrators.codes import OK, flag_meanings
+from ..model.parameter_units import parameter_unit
 from .dataset import to_dataset
+from .period_outputs import period_variables
 
-_PER_VARIANT_ATTRS = ("warnings", "energy_balance")
+_PER_VARIANT_ATTRS = ("warnings", "energy_balance", "parameter_units")
+
+
+def _units(res, first: dict) -> dict:
+    """{path: unit} of the swept parameters: from the variants' mechanisms, else from the
+    attribute ``parameter_units`` the workers' variant Datasets carry."""
+    if res.mechanisms:
+        return {n: parameter_unit(res.mechanisms[0], n) for n in res.parameters}
+    return json.loads(first.get("parameter_units", "{}"))
 
 
 def variant_datasets(res, only=None, *, stresses: bool = True) -> list:
@@ -31,7 +41,11 @@ def variant_datasets(res, only=None, *, stresses: bool = True) -> list:
             continue
         mech = res.mechanisms[k] if k < len(res.mechanisms) else None
         sol.energy_balance = res.energy_balances.get(k)
-        out.append(to_dataset(sol, mech, stresses=stresses).reindex(time=res.t))
+        d = to_dataset(sol, mech, stresses=stresses).reindex(time=res.t)
+        if mech is not None:
+            d.attrs["parameter_units"] = json.dumps({n: parameter_unit(mech, n)
+                                                     for n in res.parameters})
+        out.append(d)
     return out
 
 
@@ -54,9 +68,13 @@ def sweep_dataset(res, *, stresses: bool = True, parts: list | None = None):
                     compat="equals", combine_attrs="override", fill_value=np.nan)
     out = out.assign_coords(variant=("variant", np.arange(res.n_variants),
                                      {"long_name": "variant of the sweep"}))
+    units = _units(res, first)
     for n, v in res.parameters.items():
         out = out.assign_coords({n: ("variant", np.asarray(v, dtype=float),
-                                     {"long_name": f"parameter {n}"})})
+                                     {"long_name": f"parameter {n}", "units": units.get(n, "")})})
+    data, attrs = period_variables(res)     # a sweep over drive periods
+    for n, v in data.items():
+        out[n] = v
     out["code"] = ("variant", np.asarray(res.code, dtype=np.int32),
                    {"long_name": "result code (0 = completed)", "flag_meanings": flag_meanings()})
     out["failure_time"] = ("variant", np.asarray(res.failure_time, dtype=float),
@@ -76,5 +94,5 @@ def sweep_dataset(res, *, stresses: bool = True, parts: list | None = None):
     model = res.models[0]
     out.attrs.update({"title": f"flexlink sweep of {model.top.name}", "dt": float(res.dt),
                       "parameters": ", ".join(res.parameters),
-                      "completed": int(np.sum(np.asarray(res.code) == OK))})
+                      "completed": int(np.sum(np.asarray(res.code) == OK)), **attrs})
     return out

@@ -121,15 +121,15 @@ def plot_series(ds, specs: list[str], path, *, title: str | None = None,
     return path
 
 
-REDUCTIONS = {"peak": lambda y: np.nanmax(np.abs(y)), "max": np.nanmax, "min": np.nanmin,
-              "final": lambda y: y[np.isfinite(y)][-1] if np.any(np.isfinite(y)) else np.nan,
-              "mean": np.nanmean}
-
-
 def against_parameter(ds, spec: str, parameter: str, reduce: str = "peak"):
-    """(x, y, label, units): one number per variant of a sweep file, `reduce` ('peak' =
-    max |·|, 'max', 'min', 'final', 'mean') of the output `spec` over time, against the
-    parameter coordinate `parameter` (sorted by it; failed variants are NaN)."""
+    """(x, y, y label, y units, x label): one number per variant of a sweep file against the
+    parameter coordinate `parameter` (sorted by it; failed variants are NaN). `spec` names any
+    variable (a link's ``<link>_fibre_stress``: both fibres, `flexlink.results.reduce.
+    link_variable`) and `reduce` how it becomes one number: ``HOW`` (peak = max |·|, max, min, mean, final)
+    over every dimension but variant, or ``HOW:DIM,...`` over those (time, node, fibre, ...;
+    `flexlink.results.reduce.parse_reduce`). The x label carries the parameter's unit."""
+    from ..results.reduce import parse_reduce, reduce_variable
+
     if "variant" not in ds.dims:
         raise ValueError("--against needs a sweep file (this results file has no 'variant' "
                          "dimension)")
@@ -137,30 +137,35 @@ def against_parameter(ds, spec: str, parameter: str, reduce: str = "peak"):
         known = [c for c in ds.coords if ds[c].dims == ("variant",) and c != "variant"]
         raise KeyError(f"no parameter {parameter!r} in the sweep file; its parameters: "
                        f"{', '.join(known)}")
-    if reduce not in REDUCTIONS:
-        raise ValueError(f"--reduce must be one of {', '.join(REDUCTIONS)}, got {reduce!r}")
+    how, over = parse_reduce(reduce)
+    red = reduce_variable(ds, spec.strip(), how, over)
+    if red.value.dims != ("variant",):
+        left = [d for d in red.value.dims if d != "variant"]
+        raise ValueError(f"--reduce {reduce!r} leaves {spec} over {', '.join(left)}: reduce "
+                         f"over them too (e.g. --reduce {how}) to get one number per variant")
     x = np.asarray(ds[parameter].values, dtype=float)
-    y, label, units = [], spec, ""
-    for k in range(ds.sizes["variant"]):
-        v, label, units = select(ds.isel(variant=k), spec)
-        ok = "code" not in ds or int(ds["code"].values[k]) == 0
-        y.append(float(REDUCTIONS[reduce](np.asarray(v, dtype=float))) if ok else np.nan)
+    y = np.asarray(red.value.values, dtype=float)
+    if "code" in ds:
+        y = np.where(np.asarray(ds["code"].values) == 0, y, np.nan)
+    unit = ds[parameter].attrs.get("units", "")
     order = np.argsort(x)
-    return x[order], np.asarray(y)[order], f"{reduce} of {label}", units
+    return (x[order], y[order], red.label, red.units,
+            f"{parameter} [{unit}]" if unit and unit != "-" else parameter)
 
 
 def plot_against(ds, spec: str, parameter: str, path, *, reduce: str = "peak",
                  title: str | None = None) -> Path:
     """Plot one number per variant (`against_parameter`) against a sweep parameter, e.g. the
-    peak midpoint deflection against the rod diameter."""
+    peak coupler fibre stress over its nodes, both fibres and time (``coupler_fibre_stress``)
+    against the crank speed; both axes labelled with their units. Returns the path."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f"unsupported picture format {path.suffix!r}; use one of {FORMATS}")
-    x, y, label, units = against_parameter(ds, spec, parameter, reduce)
+    x, y, label, units, xlabel = against_parameter(ds, spec, parameter, reduce)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.plot(x, y, "o-", lw=1.2)
-    ax.set_xlabel(parameter)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(f"{label} [{units}]" if units else label)
     ax.grid(True, alpha=0.3)
     fig.suptitle(title or ds.attrs.get("title", ""), fontsize=10)
