@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
@@ -72,11 +72,11 @@ def html(results: Path = typer.Argument(..., metavar="RESULTS",
                                      "for frame K)"),
          title: Optional[str] = typer.Option(None, "--title", help="page title (default: the "
                                              "results' title)"),
-         variable: Optional[str] = typer.Option(None, "--variable", help="output to plot over "
-                                                "time, e.g. beam_tip_transverse or "
-                                                "rod_transverse[4] (default: the first "
-                                                "transverse deflection that is not zero: a "
-                                                "link's tip, else its node that moves most)"),
+         variable: Optional[List[str]] = typer.Option(
+             None, "--variable", help="output plotted first, e.g. beam_tip_transverse or "
+             "rod_transverse[4]; repeat it for several (one panel per unit); the page offers "
+             "the file's other time variables too (default: the first transverse deflection "
+             "that is not zero: a link's tip, else its node that moves most)"),
          scale: Optional[float] = typer.Option(None, "--scale", help="magnification of the "
                                                "elastic displacements (default: automatic, "
                                                "the largest drawn at 4-10 % of the "
@@ -84,14 +84,15 @@ def html(results: Path = typer.Argument(..., metavar="RESULTS",
          variant: Optional[int] = typer.Option(None, "--variant", help="sweep files: show "
                                                "only this variant (default: all, picked in "
                                                "the page)")):
-    """Write an interactive HTML page: the moving mechanism with a time slider and a plot of one
-    output with a marker at the current time (no server, no internet needed)."""
+    """Write an interactive HTML page: the moving mechanism with a time slider and a plot of the
+    outputs picked in the page (--variable: the first ones) with a marker at the current time
+    (no server, no internet needed)."""
     from .viz.html import write_html
 
     ds = _open_results(results)
     ds = ds if variant is None and "variant" in ds.dims else _one_variant(ds, variant)
     try:
-        p = write_html(ds, output, title=title, variable=variable, scale=scale)
+        p = write_html(ds, output, title=title, variable=variable or None, scale=scale)
     except (KeyError, ValueError, OSError) as exc:
         typer.echo(f"error: {exc.args[0] if exc.args else exc}", err=True)
         raise typer.Exit(2)

@@ -1,5 +1,7 @@
 """The interactive HTML page in headless Chromium, and `flexlink run -o` under SIGKILL (the
 results file is always either the previous complete file or a complete new one)."""
+import html
+import json
 import os
 import re
 import shutil
@@ -178,6 +180,128 @@ def test_html_page_of_a_mechanism_with_rigid_bodies_and_a_guide(tmp_path):
     assert colours > 50 and non_white > 0.02, (colours, non_white)
 
 
+# --- the page's variable selector ----------------------------------------------------------------
+def _page_blob(page):
+    """The data embedded in a page (its JSON block)."""
+    text = Path(page).read_text()
+    return json.loads(re.search(r'id="flexlink-data">(.*?)</script>', text, re.S).group(1))
+
+
+def _probe(exe, tmp_path, page, actions, url_hash=""):
+    """Run the JavaScript `actions` (a function body with `page` = window.flexlinkPage, `sel`
+    = the variable selector, `snap()` = the page's state now) after the page's own script in
+    headless Chromium; returns the JSON that `actions` returns."""
+    script = ("<script>(function () { var page = window.flexlinkPage, "
+              "sel = document.getElementById('vars'), plot = document.getElementById('plot');"
+              "function snap() { return {selected: page.selected, series: page.series, "
+              "panels: page.panels, variant: page.variant, frame: page.frame, "
+              "png: plot.toDataURL().length + ':' + plot.toDataURL().slice(-64)}; }"
+              "function choose(names) { Array.prototype.forEach.call(sel.options, function (o) {"
+              " o.selected = names.indexOf(o.value) >= 0; });"
+              " sel.dispatchEvent(new Event('change')); }"
+              "var out = (function () {" + actions + "})();"
+              "var pre = document.createElement('pre'); pre.id = 'probe';"
+              "pre.textContent = JSON.stringify(out); document.body.appendChild(pre); })();"
+              "</script>")
+    probe = Path(tmp_path) / ("probe_" + Path(page).name)
+    probe.write_text(Path(page).read_text().replace("</body>", script + "</body>"))
+    r, errors = _chrome(exe, Path(tmp_path) / "profile", "--dump-dom", probe.as_uri() + url_hash)
+    assert r.returncode == 0 and not errors, (errors, r.stderr[-2000:])
+    assert 'data-status="ok"' in r.stdout, r.stdout[-3000:]
+    m = re.search(r'<pre id="probe">(.*?)</pre>', r.stdout, re.S)
+    assert m, r.stdout[-3000:]
+    return json.loads(html.unescape(m.group(1))), r.stdout
+
+
+def test_html_page_embeds_the_time_variables_with_units(base, tmp_path):
+    """The page carries every variable over time (plain, per node/element, [K, L]) with its
+    unit, the data packed as float32; two --variable give the initial selection; a variable
+    over the page's limit is left out with a note naming it."""
+    from flexlink.viz.html import page_data
+    from flexlink.viz.html_series import unpack
+
+    ds = load_results(base)
+    page = tmp_path / "vars.html"
+    r = CliRunner().invoke(app, ["html", str(base), "-o", str(page), "--variable",
+                                 "beam_transverse[-1]", "--variable", "hub_angle"])
+    assert r.exit_code == 0, r.output
+    data = _page_blob(page)
+    assert data["selected"] == ["beam_transverse[8]", "hub_angle"]
+    assert data["series"]["name"] == "beam_transverse[8]" and data["note"] == ""
+    listed = {e["name"]: e for e in data["variables"]}
+    over_time = [n for n in ds.data_vars if "time" in ds[n].dims and ds[n].ndim <= 3]
+    assert sorted(listed) == sorted(over_time) and "beam_sigma_envelope" not in listed
+    for n in over_time:
+        assert listed[n]["units"] == ds[n].attrs["units"], n
+        assert listed[n]["shape"] == list(ds[n].shape[1:]), n
+    assert listed["beam_transverse"]["dims"] == ["beam_node"]
+    assert listed["beam_pose"]["units_each"] == ["m", "m", "rad"]
+    assert listed["hub_angle"]["units"] == "rad" and listed["hub_angle"]["shape"] == []
+    n_t = ds.sizes["time"]
+    tr = unpack(data["packed"]["beam_transverse"], (n_t, 9))
+    np.testing.assert_allclose(tr, ds["beam_transverse"].values, rtol=1e-6, atol=1e-30)
+    assert np.ptp(tr[:, 8]) > 1e-6
+    pose = unpack(data["packed"]["beam_node_pose"], (n_t, 9, 3))
+    np.testing.assert_allclose(pose, ds["beam_node_pose"].values, rtol=1e-6, atol=1e-30)
+    # over the limit: the selected variable is kept, the indexed ones that do not fit are not
+    small = page_data(ds, variable=["beam_rotation[2]"], max_values=40 * n_t)
+    kept = {e["name"] for e in small["variables"]}
+    assert "beam_rotation" in kept and "hub_angle" in kept and "beam_node_pose" not in kept
+    assert sorted(small["packed"]) == sorted(kept)
+    assert "beam_node_pose" in small["note"] and "--variable" in small["note"]
+    # a name the file lacks, or one without its index: exit 2 saying what is known / to give
+    for spec, says in (("nope", "no variable 'nope'"), ("beam_transverse", "pick one")):
+        r = CliRunner().invoke(app, ["html", str(base), "-o", str(tmp_path / "x.html"),
+                                     "--variable", spec])
+        assert r.exit_code == 2 and says in r.output, r.output
+
+
+def test_html_page_plots_the_variables_picked_in_it(base, tmp_path):
+    """Picking other variables in the page's selector redraws the plot with their values (one
+    panel per unit, the time marker kept); the filter shows only the matching entries."""
+    exe = _chromium()
+    ds = load_results(base)
+    page = tmp_path / "pick.html"
+    r = CliRunner().invoke(app, ["html", str(base), "-o", str(page)])
+    assert r.exit_code == 0, r.output
+    out, dom = _probe(exe, tmp_path, page, """
+        var before = snap();
+        choose(["hub_angle", "beam_rotation[4]"]); page.show(7);
+        var one_unit = snap();
+        choose(["hub_speed", "hub_angle"]);
+        var two_units = snap();
+        var filt = document.getElementById('varfilter');
+        filt.value = 'reaction'; filt.dispatchEvent(new Event('input'));
+        var shown = Array.prototype.filter.call(sel.options, function (o) {
+          return !o.hidden; }).map(function (o) { return o.value; });
+        choose(["hub_angle", "beam_rotation[4]"]);
+        return {before: before, one_unit: one_unit, two_units: two_units, shown: shown};
+    """, "#frame=3")
+    before, one, two = out["before"], out["one_unit"], out["two_units"]
+    assert before["selected"] == ["beam_tip_transverse"] and before["frame"] == 3
+    np.testing.assert_allclose(before["series"][0]["v"], ds["beam_tip_transverse"].values,
+                               rtol=1e-6, atol=1e-30)
+    assert one["selected"] == ["hub_angle", "beam_rotation[4]"] and one["frame"] == 7
+    got = {s["name"]: s for s in one["series"]}
+    np.testing.assert_allclose(got["hub_angle"]["v"], ds["hub_angle"].values, rtol=1e-6,
+                               atol=1e-30)
+    np.testing.assert_allclose(got["beam_rotation[4]"]["v"], ds["beam_rotation"].values[:, 4],
+                               rtol=1e-6, atol=1e-30)
+    assert got["hub_angle"]["units"] == "rad" and np.ptp(got["hub_angle"]["v"]) > 0
+    assert [p["names"] for p in one["panels"]] == [["hub_angle", "beam_rotation[4]"]]
+    assert one["png"] != before["png"], "the plot was not redrawn"
+    # hub_angle, picked before, keeps its place (and colour); the new pick comes after it
+    assert [(p["units"], p["names"]) for p in two["panels"]] == [("rad", ["hub_angle"]),
+                                                               ("rad/s", ["hub_speed"])]
+    np.testing.assert_allclose(two["series"][1]["v"], ds["hub_speed"].values, rtol=1e-6,
+                               atol=1e-30)
+    assert out["shown"] and all("reaction" in v for v in out["shown"])
+    assert len(out["shown"]) == len([n for n in ds.data_vars if "reaction" in n])
+    # the DOM state follows the last pick and the frame it was shown at
+    assert 'data-series="hub_angle; beam_rotation[4]"' in dom and 'data-frame="7"' in dom
+    assert 'data-panels="1"' in dom and "hub_angle = " in dom and "beam_rotation[4] = " in dom
+
+
 # --- SIGKILL during `flexlink run -o` -----------------------------------------------------------
 def _strays(folder):
     return sorted(p.name for p in folder.iterdir() if p.name != "out.nc")
@@ -269,4 +393,23 @@ def test_html_page_of_a_sweep_file_has_a_variant_selector(tmp_path):
                                                   rel=1e-4, abs=1e-12)
     assert re.search(r'data-scale="([^"]+)"', doms[0]).group(1) == \
         re.search(r'data-scale="([^"]+)"', doms[1]).group(1)
-    assert doms[0].count("<option") == 2
+    picker = re.search(r'<select id="variant".*?</select>', doms[0], re.S).group(0)
+    assert picker.count("<option") == 2
+    # the variable selector works with the variant picker: the picked series stay picked and
+    # show the new variant's values
+    out, _ = _probe(exe, tmp_path, page, """
+        choose(["beam_transverse[6]", "hub_speed"]);
+        var first = snap(), picker = document.getElementById('variant');
+        picker.value = '1'; picker.dispatchEvent(new Event('change'));
+        return {first: first, second: snap()};
+    """, "#variant=0&frame=3")
+    for k, state in enumerate((out["first"], out["second"])):
+        assert state["variant"] == k and state["frame"] == 3
+        assert state["selected"] == ["hub_speed", "beam_transverse[6]"]     # the list's order
+        got = {s["name"]: s["v"] for s in state["series"]}
+        np.testing.assert_allclose(got["beam_transverse[6]"],
+                                   ds["beam_transverse"].values[k, :, 6], rtol=1e-6, atol=1e-30)
+        np.testing.assert_allclose(got["hub_speed"], ds["hub_speed"].values[k], rtol=1e-6,
+                                   atol=1e-30)
+    first, second = ({s["name"]: s["v"] for s in out[w]["series"]} for w in ("first", "second"))
+    assert first["beam_transverse[6]"] != second["beam_transverse[6]"]     # EI differs

@@ -1,13 +1,17 @@
 """A standalone interactive HTML page of a results Dataset: the moving mechanism with a time
-slider and a time-series plot of one output with a marker at the current time.
+slider and a time-series plot of the outputs picked in the page (a selector of the file's
+time variables, `flexlink.viz.html_series`; initially `variable`, default `default_series`)
+with a marker at the current time: one panel per unit, the series of one unit on one axis.
 
 The page works offline: no CDN, no server; the data are embedded as JSON and drawn on two
 canvases by inline JavaScript. ``page.html#frame=K`` opens it at frame K. After each redraw the
 page writes its state into the DOM (``#status`` ``data-status="ok"``, ``data-frame``,
-``data-scale`` (the deformation scale), ``data-series`` (the plotted output), the slider's
-``value`` attribute, the time label and the document title), so a headless browser's
+``data-scale`` (the deformation scale), ``data-series`` (the plotted outputs, joined by
+"; "), ``data-panels``, the slider's ``value`` attribute, the time label and the document title), so a headless browser's
 ``--dump-dom`` shows it (the status shows no text unless there is an error); a JavaScript
 error sets ``data-status="error"``, shows the message and sets the title to ``ERROR: ...``.
+``window.flexlinkPage`` holds the page's state (variant, frame, selected, the plotted series
+with their values, the panels) and its functions ``select(names)`` and ``show(frame)``.
 
 The mechanism view has axes in m and a scale bar; every body has its own colour, joints their
 symbols, and the deformation is magnified as in the other pictures (`flexlink.viz.geometry`:
@@ -27,6 +31,7 @@ from .geometry import (ROUND_OFF, body_colors, check_drawable, extent, mechanism
                        nice_floor, scale_label, scene)
 from .plots import select
 from .html_script import PAGE_SCRIPT
+from .html_series import MAX_VALUES, canonical, variables_data
 from .symbols import joint_symbol
 
 
@@ -63,13 +68,29 @@ def default_series(ds) -> str | None:
     return (joints + rest)[0] if joints + rest else None
 
 
-def _series_choice(ds, variable: str | None):
-    """(values, name, units) of the plotted output: `variable` (a plots.select spec) or
-    `default_series`."""
-    spec = variable if variable is not None else default_series(ds)
-    if spec is None:
+def selection(ds, variable) -> list[str]:
+    """The page's initial selection: the series of `variable` (a `flexlink.viz.plots.select`
+    spec or a list of them; None: `default_series`, or none when the file has no time
+    series) by their page names (`html_series.canonical`), repeats dropped. Raises KeyError
+    naming the known variables for an unknown one."""
+    specs = [variable] if isinstance(variable, str) else list(variable or [])
+    if not specs:
+        first = default_series(ds)
+        specs = [first] if first is not None else []
+    out = []
+    for s in specs:
+        c = canonical(ds, s)
+        if c not in out:
+            out.append(c)
+    return out
+
+
+def _series_choice(ds, specs: list[str]):
+    """(values, name, units) of the first selected output, or zeros named '(no time
+    series)'."""
+    if not specs:
         return np.zeros(ds.sizes["time"]), "(no time series)", ""
-    return select(ds, spec)
+    return select(ds, specs[0])
 
 
 def _num(a, sig: int | None = None, step: float | None = None):
@@ -99,10 +120,13 @@ def _ticks(lo: float, hi: float, n: int = 6) -> list[float]:
     return [round(k * step, 12) for k in range(math.ceil(lo / step), math.floor(hi / step) + 1)]
 
 
-def page_data(ds, *, title: str | None = None, variable: str | None = None,
-              scale: float | None = None, max_frames: int = 2000) -> dict:
+def page_data(ds, *, title: str | None = None, variable=None, scale: float | None = None,
+              max_frames: int = 2000, max_values: int = MAX_VALUES) -> dict:
     """The data embedded in the page: times, per frame the bodies (in their colours), link
-    nodes and joint places, the joint symbols, axes ticks, a scale bar and one series."""
+    nodes and joint places, the joint symbols, axes ticks, a scale bar, the first selected
+    ``series`` (name, units, values) and the pickable variables (`html_series.variables_data`:
+    catalog, packed values of at most `max_values` numbers, the initial ``selected`` series
+    from `variable` (`selection`), the note on what was left out)."""
     check_drawable(ds)
     n_t = int(ds.sizes["time"])
     if n_t < 1:
@@ -111,11 +135,13 @@ def page_data(ds, *, title: str | None = None, variable: str | None = None,
     t = np.asarray(ds["time"].values, dtype=float)
     if "body_rotation" in ds:                   # spatial: flexlink.viz.html3d
         from .html3d import page_data3d
-        vals, label, units = _series_choice(ds, variable)
+        specs = selection(ds, variable)
+        vals, label, units = _series_choice(ds, specs)
         return {"title": title or str(ds.attrs.get("title", "flexlink results")),
                 "model": str(ds.attrs.get("model_name", "")), "t": _num(t[idx], sig=12),
                 "t_all": _num(t, sig=12), **page_data3d(ds, idx, _num),
-                "series": {"name": label, "units": units, "v": _num(vals, sig=9)}}
+                "series": {"name": label, "units": units, "v": _num(vals, sig=9)},
+                **variables_data(ds, specs, max_values)}
     sc = scene(ds, idx, scale)
     lims = extent(sc)
     q = dict(step=1e-7 * sc.size)
@@ -129,7 +155,8 @@ def page_data(ds, *, title: str | None = None, variable: str | None = None,
                "x": _num(m.x, **q), "y": _num(m.y, **q), "a": _num(m.angle, sig=7),
                "cx": _num(m.cx, **q), "cy": _num(m.cy, **q),
                "sym": joint_symbol(m, sc.symbol)} for m in sc.marks]
-    vals, label, units = _series_choice(ds, variable)
+    specs = selection(ds, variable)
+    vals, label, units = _series_choice(ds, specs)
     span = lims[1] - lims[0]
     return {"title": title or str(ds.attrs.get("title", "flexlink results")),
             "model": str(ds.attrs.get("model_name", "")),
@@ -138,19 +165,22 @@ def page_data(ds, *, title: str | None = None, variable: str | None = None,
             "bodies": bodies, "joints": joints, "extent": _num(lims, sig=9),
             "xticks": _ticks(lims[0], lims[1]), "yticks": _ticks(lims[2], lims[3], 5),
             "bar": nice_floor(span / 5), "symbol": sc.symbol,
-            "series": {"name": label, "units": units, "v": _num(vals, sig=9)}}
-
+            "series": {"name": label, "units": units, "v": _num(vals, sig=9)},
+            **variables_data(ds, specs, max_values)}
 
 
 
 def sweep_page_data(ds, variants: list[int] | None = None, *, title: str | None = None,
-                    variable: str | None = None, scale: float | None = None,
+                    variable=None, scale: float | None = None,
                     max_frames: int = 500) -> dict:
     """The data of a sweep file's page: `page_data` of each variant of `variants` (default:
     all), labelled with its parameter values (`flexlink.viz.plots.variant_label`), chosen in
     the page by a selector (or ``page.html#variant=K&frame=J``). All variants are drawn at one
     deformation scale, so their deflections compare by eye: `scale`, else the smallest of their
-    automatic scales (the largest deformation of any variant at most 10 % of the size)."""
+    automatic scales (the largest deformation of any variant at most 10 % of the size). The
+    page's variable selector (`variable`: the initial selection, default the first variant's
+    `default_series`) offers the same variables for every variant and keeps its selection when
+    the variant changes; the variants share `html_series.MAX_VALUES` numbers."""
     from .geometry import auto_scale
     from .plots import variant_label
 
@@ -162,11 +192,12 @@ def sweep_page_data(ds, variants: list[int] | None = None, *, title: str | None 
     views = [ds.isel(variant=k) for k in ks]
     if scale is None:
         scale = min(auto_scale(v) for v in views)
-    if variable is None:            # one output for all, so that switching compares like with like
+    if not variable:                # one output for all, so that switching compares like with like
         variable = default_series(views[0])
     out = []
     for k, v in zip(ks, views):
-        d = page_data(v, title=title, variable=variable, scale=scale, max_frames=max_frames)
+        d = page_data(v, title=title, variable=variable, scale=scale, max_frames=max_frames,
+                      max_values=MAX_VALUES // len(ks))
         d["label"] = variant_label(ds, k)
         out.append(d)
     return {"title": title or str(ds.attrs.get("title", "flexlink sweep")), "variants": out}
@@ -198,6 +229,11 @@ canvas {{ display: block; background: #fff; border: 1px solid #ccc; margin: 6px 
 #tlabel {{ font-size: 13px; font-family: monospace; }}
 #status {{ font-size: 12px; color: #b00020; }}
 #status:empty {{ display: none; }}
+#varpick {{ width: 720px; font-size: 13px; }}
+#varpick select {{ width: 720px; font-family: monospace; font-size: 12px; }}
+#varfilter {{ width: 260px; }}
+#varnote {{ font-size: 12px; color: #8a5a00; }}
+#varnote:empty {{ display: none; }}
 </style>
 </head>
 <body>
@@ -207,6 +243,9 @@ canvas {{ display: block; background: #fff; border: 1px solid #ccc; margin: 6px 
 <input id="slider" type="range" min="0" max="0" step="1" value="0" aria-label="time frame"></div>
 <div id="tlabel"></div>
 <canvas id="plot" width="720" height="210"></canvas>
+<div id="varpick"><label>plot: <input id="varfilter" type="search" placeholder="filter the variables" aria-label="filter the variables"></label> (pick one or several: ctrl/shift-click; one panel per unit)<br>
+<select id="vars" multiple size="8" aria-label="variables to plot"></select>
+<div id="varnote"></div></div>
 <div id="status" data-status="loading"></div>
 <script type="application/json" id="flexlink-data">{blob}</script>
 {script3d}<script>{PAGE_SCRIPT}</script>
@@ -215,13 +254,14 @@ canvas {{ display: block; background: #fff; border: 1px solid #ccc; margin: 6px 
 """
 
 
-def write_html(ds, path, title: str | None = None, *, variable: str | None = None,
+def write_html(ds, path, title: str | None = None, *, variable=None,
                scale: float | None = None, max_frames: int = 2000,
                variants: list[int] | None = None) -> Path:
     """Write a standalone interactive HTML page of the results `ds` to `path` (atomically:
-    temp file in the same folder + os.replace). `variable`: the plotted output (a
-    `flexlink.viz.plots.select` spec, default `default_series`: the first transverse
-    deflection that is not identically zero); `scale`: magnification of the elastic
+    temp file in the same folder + os.replace). `variable`: the output(s) plotted first (a
+    `flexlink.viz.plots.select` spec or a list of them, default `default_series`: the first
+    transverse deflection that is not identically zero; the page offers the file's other time
+    variables too, `flexlink.viz.html_series`); `scale`: magnification of the elastic
     displacements (None: automatic, `flexlink.viz.geometry.auto_scale`; 1: true scale); at
     most `max_frames` frames (evenly spaced over the saved times). A sweep file (a 'variant'
     dimension) gives a page with a variant selector over `variants` (default: all; at most 500
