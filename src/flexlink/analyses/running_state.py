@@ -217,6 +217,10 @@ def quasi_static(model: Model, t: float = 0.0, q_guess=None, qd_guess=None, *,
     release_programs_if_needed()
     q0 = jnp.asarray(model.p.q0 if q_guess is None else q_guess, dtype=float)
     qd0 = jnp.asarray(model.p.qd0 if qd_guess is None else qd_guess, dtype=float)
+    if model.top.n_constraints:        # the loops closed at t first (the joint coordinates)
+        from .assembly import assemble
+
+        q0, qd0 = (jnp.asarray(v) for v in assemble(model, t, q0, qd0))
     dep, held = dependent_coordinates(model, np.asarray(q0))
     elastic = elastic_coordinates(model)
     unknowns = tuple(sorted(elastic + dep))
@@ -270,3 +274,47 @@ def quasi_static_path(model: Model, times, q_guess=None, qd_guess=None, *,
                     newton_iterations=stack("iterations")[1:], steps=0,
                     dt=float(np.diff(times).mean()) if times.size > 1 else 0.0,
                     initial="quasi_static")
+
+
+def differentiable_start(model: Model, t0, q_star, qd_star, unknowns: tuple):
+    """The quasi-static start (q*, q̇*) (concrete, from `quasi_static`) made differentiable in
+    the parameters of `model` (for `flexlink.sensitivity`): one Newton correction of
+    F(x, t0) = 0 with its exact Jacobian J = F_x at x* held, x = x* − J⁻¹ F(x*), and one of the
+    rate equation F_x ẋ + F_t = 0 (linear in ẋ), ẋ = ẋ* − J⁻¹ (F_x ẋ* + F_t) at the corrected
+    x: the values are q*, q̇*, the first derivatives those of the implicit functions.
+
+    Args: model (parameters may be tracers); t0 [s]; q_star, qd_star (n_full,) carrying the
+    derivatives of the held coordinates and speeds; unknowns: the elastic and dependent joint
+    coordinates (static tuple). Returns (q, q̇) (n_full,) each."""
+    from .initial_state import elastic_coordinates
+
+    sg = jax.lax.stop_gradient
+    top = model.top
+    t0 = jnp.asarray(t0, dtype=float)
+    elastic = set(elastic_coordinates(model))
+    dependent = tuple(c for c in unknowns if c not in elastic)
+    held = tuple(c for jt in top.joints for c in jt.coords
+                 if c not in top.prescribed and c not in dependent)
+    sel = np.asarray(unknowns, dtype=np.int32)
+    n = sel.size
+    F, full = _system(model, q_star, qd_star, t0, unknowns, dependent, held)
+    x_q = q_star[sel]
+    # λ* of the running state: the unknowns' rows r_U + Γ_Uᵀ λ = 0 (least squares, concrete)
+    q, qd, qdd = rigid_motion(model, sg(q_star), t0,
+                              jnp.zeros_like(q_star).at[np.asarray(held, dtype=np.int32)]
+                              .set(sg(qd_star)[np.asarray(held, dtype=np.int32)]), dependent)
+    lam = jnp.zeros(top.n_constraints)
+    if top.n_constraints:
+        from ..kane.constraints import constraint_jacobian
+        from ..kane.residual import residual
+
+        r_u = residual(model, q, qd, qdd, t0)[sel]
+        lam = sg(jnp.linalg.lstsq(constraint_jacobian(model, q)[:, sel].T, -r_u)[0])
+    x_star = jnp.concatenate([x_q, lam])
+    jac = sg(jax.jacfwd(F)(sg(x_star), t0))
+    x = x_star - jnp.linalg.solve(jac, F(x_star, t0))
+    xd_star = sg(jnp.linalg.solve(jac, -jax.jvp(lambda s: F(sg(x_star), s), (t0,),
+                                                 (jnp.ones_like(t0),))[1]))
+    xd = xd_star - jnp.linalg.solve(jac, jax.jvp(F, (x, t0), (xd_star, jnp.ones_like(t0)))[1])
+    qd_out = qd_star.at[sel].set(xd[:n])
+    return full(x, t0), qd_out

@@ -170,7 +170,7 @@ def sensitivity(mechanism: Mechanism, parameters: Sequence[str],
         reverse mode, 'direct' in forward mode (the faster of the two in each, measured in
         benchmarks/gradient_cost.py).
     initial: where the transient run starts, as `simulate(..., initial=)`: "undeformed",
-        "static" or "steady" (`flexlink.analyses.initial_state`); the equilibrium start is
+        "static", "steady" or "quasi_static" (`flexlink.analyses.initial_state`); the start is
         differentiated too (`flexlink.analyses.start_derivative.start_correction`).
     Returns a `SensitivityResult`. Raises `SimulationError` if a step did not converge, and
     `ModelError` for unknown or non-differentiable parameters.

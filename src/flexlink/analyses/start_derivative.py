@@ -13,8 +13,9 @@ part), the implicit-function derivative, exact when J = ∂F/∂x at x*.
 * `start_correction`: the equilibrium start of `equilibrium_start` ("static": the rows of
   r(q, 0, 0, t0) + Γᵀλ = 0 of the elastic and dependent joint coordinates and g(q) = 0, the
   independent joint coordinates held; "steady": the elastic rows of r(q, q̇, q̈, t0) = 0 at the
-  initial speeds, every joint coordinate held). The unknowns are those `equilibrium_start`
-  solves for (`start_unknowns`), λ computed at q* by least squares.
+  initial speeds, every joint coordinate held; "quasi_static": the running state and its rates,
+  `running_state.differentiable_start`). The unknowns are those `equilibrium_start` solves for
+  (`start_unknowns`), λ computed at q* by least squares.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ __all__ = ["DIFFERENTIABLE_STARTS", "assembly_correction", "check_differentiable
            "start_correction", "start_unknowns"]
 
 #: the `initial` states whose start `start_correction` differentiates
-DIFFERENTIABLE_STARTS = ("undeformed", "static", "steady")
+DIFFERENTIABLE_STARTS = ("undeformed", "static", "steady", "quasi_static")
 
 
 def check_differentiable_start(initial: str) -> None:
@@ -70,8 +71,8 @@ def start_unknowns(model: Model, initial: str, q_assembled) -> tuple[int, ...]:
     coordinates of `initial_state.dependent_coordinates`; () for "undeformed"."""
     if initial == "undeformed":
         return ()
-    dep = dependent_coordinates(model, np.asarray(q_assembled))[0] if initial == "static" \
-        else []
+    dep = dependent_coordinates(model, np.asarray(q_assembled))[0] \
+        if initial in ("static", "quasi_static") else []
     return tuple(sorted(set(elastic_coordinates(model)) | set(dep)))
 
 
@@ -100,7 +101,7 @@ def start_correction(model: Model, initial: str, t0, q_star, qd_star, *, unknown
 
     Args:
         model: the model (its parameters may be jax tracers).
-        initial: "undeformed" (returned as given), "static" or "steady".
+        initial: "undeformed" (returned as given), "static", "steady" or "quasi_static".
         t0: start time [s].
         q_star, qd_star: the concrete start of `equilibrium_start` (n_full,) each, carrying the
             derivatives of the held (independent) coordinates and of the speeds.
@@ -113,6 +114,11 @@ def start_correction(model: Model, initial: str, t0, q_star, qd_star, *, unknown
         return q_star, qd_star
     if unknowns is None:
         unknowns = start_unknowns(model, initial, q_star)
+    if initial == "quasi_static":
+        # the quasi-static start and its elastic rates (running_state.differentiable_start)
+        from .running_state import differentiable_start
+
+        return differentiable_start(model, t0, q_star, qd_star, tuple(unknowns))
     t0 = jnp.asarray(t0, dtype=float)
     elastic = np.asarray(elastic_coordinates(model), dtype=np.int32)
     qd = qd_star.at[elastic].set(0.0)
@@ -125,10 +131,6 @@ def start_correction(model: Model, initial: str, t0, q_star, qd_star, *, unknown
         # the relative equilibrium at the initial speeds: drives at their speed and
         # acceleration at t0, free joints at their speeds with zero accelerations
         qd_eq, qdd_eq = equilibrium_motion(model, t0, qd)
-    # elif initial == "quasi_static":
-    #     the lead adds this branch: the quasi-static start q* (the equilibrium with the
-    #     inertia loads of the rigid motion at t0) corrected here with its own rows, and its
-    #     elastic rates q̇ = dq/dt of the quasi-static path (not zero) returned in qd.
     else:
         check_differentiable_start(initial)
     q, _, _ = with_prescribed(model, t0, q_star, qd_eq, qdd_eq)
