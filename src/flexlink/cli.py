@@ -284,9 +284,10 @@ def modes_cmd(model_file: Path = typer.Argument(..., metavar="MODEL_FILE",
                                                      "(.png, .svg or .pdf)"),
               animate: Optional[Path] = typer.Option(None, "--animate", help="animate one "
                                                      "period of the mode (.gif or .mp4)")):
-    """Natural frequencies [rad/s and Hz] and damping ratios linearized about the static (or
-    steady spinning) equilibrium of a model file; mode shapes to a file, a picture or an
-    animation."""
+    """Natural frequencies [rad/s and Hz] and damping ratios linearized about the running state
+    of a model file (static equilibrium, steady spinning, or the quasi-static motion of a
+    driven loop: every link at the loop's speed); mode shapes and that state to a file, a
+    picture or an animation."""
     from .io.modes_command import run_modes_command
 
     raise typer.Exit(run_modes_command(_console(), model_file, n_modes=n_modes, t=time_,

@@ -144,7 +144,9 @@ class ModesS(_AnalysisS):
     n_modes: Annotated[int, Field(ge=1)] | None = key(None, unit="-", default_text="all",
                                                       doc="keep the lowest N modes")
     t: NonNeg = key(0.0, unit="s", doc="the time of the drive state to linearize about (the "
-                    "static equilibrium at t)")
+                    "static equilibrium at t; where the drives fix every joint, the "
+                    "quasi-static running state at t: joint speeds and accelerations from the "
+                    "drives through the loops, links in equilibrium with their inertia loads)")
     gyroscopic: bool = key(True, unit="", doc="include the velocity-proportional terms "
                            "(Coriolis, damping); without them the frequencies are those of "
                            "K x = ω² M x")
