@@ -29,14 +29,14 @@ OF = "peak(coupler_fibre_stress)"
 
 def coarse_crank_rocker(tmp_path, extra: str = "") -> Path:
     """examples/crank_rocker.toml with 3 and 2 elements, a quarter turn (0.013 s) at dt = 5e-4,
-    Newton tolerances 1e-12, started "static" (the lead switches it to "quasi_static"), only
+    Newton tolerances 1e-12, started "quasi_static", only
     the transient analysis (+ `extra`)."""
     text = EXAMPLE.read_text()
     text = text.replace("elements = 8", "elements = 3").replace("elements = 6", "elements = 2")
     head = text[:text.index("[[analysis]]")]
     p = tmp_path / "cr.toml"
     p.write_text(head + '[[analysis]]\ntype = "transient"\nt_end = 0.013\ndt = 5e-4\n'
-                 'atol = 1e-12\nrtol = 1e-12\ninitial = "static"\n' + extra)
+                 'atol = 1e-12\nrtol = 1e-12\ninitial = "quasi_static"\n' + extra)
     return p
 
 
@@ -145,7 +145,7 @@ def _central(path, x, mech, a, rel=1e-4):
 def test_cli_equals_central_differences_on_the_crank_rocker(tmp_path):
     p = coarse_crank_rocker(tmp_path, '\n[[analysis]]\ntype = "sensitivity"\nname = "stress"\n'
                             't_end = 0.013\ndt = 5e-4\natol = 1e-12\nrtol = 1e-12\n'
-                            f'initial = "static"\nparameters = {json.dumps(PARAMS)}\n'
+                            f'initial = "quasi_static"\nparameters = {json.dumps(PARAMS)}\n'
                             f'of = "{OF}"\n')
     out = tmp_path / "sens.json"
     args = ["sensitivity", str(p), "--analysis", "transient", "--of", OF, "--json", str(out)]
@@ -154,7 +154,7 @@ def test_cli_equals_central_differences_on_the_crank_rocker(tmp_path):
     r = runner.invoke(app, args)
     assert r.exit_code == 0, r.output
     rec = json.loads(out.read_text())
-    assert rec["unit"] == "Pa" and rec["initial"] == "static"
+    assert rec["unit"] == "Pa" and rec["initial"] == "quasi_static"
     assert re.search(r"peak\(coupler_fibre_stress\) = [0-9.e+]+ Pa", r.output)
     mech, analyses = load_model(p)
     a = analyses["transient"]
