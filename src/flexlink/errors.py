@@ -122,3 +122,19 @@ def _one_line(message, category, filename, lineno, line=None):
 
 
 warnings.formatwarning = _one_line
+
+
+def unknown_name(kind: str, name: str, known) -> tuple[str, str]:
+    """(message tail, fix) for a reference to a `kind` named `name` that does not exist among
+    `known`: "… does not exist (did you mean 'X'?)" with the close name (difflib, case-
+    insensitive) where there is one, and the fix naming them all."""
+    import difflib
+
+    known = list(known)
+    by_lower = {k.lower(): k for k in known}
+    close = difflib.get_close_matches(str(name).lower(), list(by_lower), n=1, cutoff=0.6)
+    near = by_lower[close[0]] if close else None
+    msg = "does not exist" + (f" (did you mean {near!r}?)" if near else "")
+    fix = (f"rename it to {near!r}, or " if near else "") + \
+        f"name one of the {kind}: {', '.join(known) or 'none defined'}"
+    return msg, fix

@@ -1,7 +1,8 @@
 """A design study as an engineer runs it (issue #23): a sweep of the crank-rocker over crank
 speed with `--periods 3` gives every variant three turns, and its peak coupler stress over
 all nodes and both fibres is plotted against the speed with units (a coarse copy of
-examples/crank_rocker.toml: 2 elements per link, dt = 5e-4 s, started undeformed)."""
+examples/crank_rocker.toml: 2 elements per link, dt = 5e-4 s, each variant started in its own
+quasi-static running state, as the example)."""
 import re
 from pathlib import Path
 
@@ -21,8 +22,7 @@ DT = 5e-4
 def _coarse(tmp_path) -> Path:
     text = EXAMPLE.read_text()
     for a, b in ((r"elements = \d+", "elements = 2"), (r"\ndt = [^\n]*", f"\ndt = {DT}"),
-                 (r"save_every = \d+", "save_every = 1"), (r"t_end = [^\n]*", "t_end = 0.05"),
-                 (r'initial = "static"', 'initial = "undeformed"')):
+                 (r"save_every = \d+", "save_every = 1"), (r"t_end = [^\n]*", "t_end = 0.05")):
         text = re.sub(a, b, text)
     p = tmp_path / "crank_rocker_coarse.toml"
     p.write_text(text)
@@ -66,6 +66,12 @@ def test_sweep_over_crank_speed_three_turns_each_and_peak_stress_against_speed(t
     # the faster variant stops earlier: NaN after its three turns, the slower runs on
     assert np.isnan(ds["crank_joint_angle"].values[1, -1])
     assert np.isfinite(ds["crank_joint_angle"].values[0, -1])
+    # the HTML page shows each variant up to its own end
+    from flexlink.viz.html import sweep_page_data
+
+    page = sweep_page_data(ds)["variants"]
+    assert [v["t_all"][-1] for v in page] == pytest.approx([3 * 2 * np.pi / w for w in speeds],
+                                                            abs=0.5 * DT + 1e-9)
 
     png = tmp_path / "peak.png"
     r = runner.invoke(app, ["plot", str(out), "coupler_fibre_stress", "--against",

@@ -29,3 +29,22 @@ def test_unknown_monitor_key_gets_a_did_you_mean():
     text = (EXAMPLES / "spin_up_beam.toml").read_text() + "\n[monitors]\nenergie = 0.01\n"
     (p,) = check_model("m.toml", text)
     assert "unknown key 'energie'; did you mean 'energy'?" in p.message
+
+
+def test_unknown_names_get_a_did_you_mean():
+    text = (EXAMPLES / "crank_rocker.toml").read_text()
+    text = text.replace('parent = "crank"', 'parent = "crnk"')
+    (p,) = [p for p in check_model("names.toml", text) if "'crnk'" in p.message]
+    assert p.message == "parent 'crnk' does not exist (did you mean 'crank'?)", p.message
+    assert p.fix.startswith("rename it to 'crank', or name one of the bodies: ")
+
+
+def test_sensitivity_table_is_checked_before_a_run():
+    text = (EXAMPLES / "crank_rocker.toml").read_text() + (
+        '\n[[analysis]]\ntype = "sensitivity"\nt_end = 0.0524\ndt = 5e-5\n'
+        'parameters = ["coupler.diamter", "coupler.elements"]\nof = "peak(coupler_fibre_strss)"\n')
+    probs = [f"{p.item}: {p.message}" for p in check_model("sens.toml", text)]
+    assert any("coupler.diamter" in m and "does not name a parameter" in m for m in probs), probs
+    assert any("coupler.elements" in m and "no derivative" in m for m in probs), probs
+    assert any("coupler_fibre_strss" in m for m in probs), probs
+    assert len(probs) >= 3 and all(m.startswith("analysis 'sensitivity'") for m in probs), probs

@@ -11,11 +11,15 @@
 * `modes` at speed linearizes about that state; at zero speed it gives the rest frequencies.
 """
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 import flexlink as fl
+from flexlink.cli import app
+from flexlink.io.model_file import load_model
 from flexlink.analyses.assembly import _g_and_jac
 from flexlink.analyses.initial_state import elastic_coordinates
 from flexlink.analyses.modes import modes
@@ -25,6 +29,7 @@ from flexlink.library import crank_rocker
 
 A, B, C, D = 0.08, 0.28, 0.20, 0.30           # crank, coupler, rocker, ground [m]
 OMEGA = 120.0                                 # crank speed [rad/s]
+EXAMPLE = Path(__file__).parents[2] / "examples" / "crank_rocker.toml"
 
 
 def loop_speeds(theta: float, omega: float):
@@ -68,10 +73,8 @@ def test_rigid_running_state_has_the_closed_form_loop_speeds():
     assert st.qd[coords(model, "rocker_joint")] == pytest.approx(w4, rel=1e-8)
 
 
-@pytest.mark.slow
-def test_quasi_static_start_of_the_crank_rocker_follows_its_running_state():
-    mech = crank_rocker(coupler_elements=4, rocker_elements=2)
-    model = mech.compile()
+def test_running_state_of_the_crank_rocker_and_its_rates():
+    model = crank_rocker(coupler_elements=4, rocker_elements=2).compile()
     period = 2 * math.pi / OMEGA
     st = quasi_static(model, 0.0)
     g, gam = (np.asarray(v) for v in _g_and_jac(model, st.q))
@@ -90,19 +93,49 @@ def test_quasi_static_start_of_the_crank_rocker_follows_its_running_state():
     np.testing.assert_allclose(s0.qd, fd, atol=1e-6 * np.max(np.abs(s0.qd)))
     elastic = elastic_coordinates(model)
     assert np.max(np.abs(s0.qd[elastic])) > 1e-3        # the elastic rates are not zero
-    # over the first turn: a quasi-static start follows the quasi-static response
+
+
+@pytest.mark.slow
+def test_example_started_quasi_static_follows_its_running_state_over_the_first_turn():
+    mech, analyses = load_model(EXAMPLE)[:2]
+    a = analyses["transient"]
+    assert a.initial == "quasi_static"
+    model = mech.compile()
+    period = 2 * math.pi / OMEGA
     path = quasi_static_path(model, np.linspace(0.0, period, 49))
     w_qs = path.node_displacement("coupler", "mid")[:, 1]
     peak = np.max(np.abs(w_qs))
-    assert 2e-4 < peak < 2e-3
+    assert 3e-4 < peak < 1e-3
+    t_end = math.ceil(period / a.dt) * a.dt             # one turn in whole steps
     dev = {}
     for initial in ("quasi_static", "undeformed"):
-        sol = fl.simulate(model, period, period / 480, save_every=10, initial=initial)
+        sol = fl.simulate(model, t_end, a.dt, integrator=a.integrator(), initial=initial)
         assert sol.initial == initial
         w = sol.node_displacement("coupler", "mid")[:, 1]
-        dev[initial] = np.max(np.abs(w - w_qs)) / peak
+        dev[initial] = np.max(np.abs(np.interp(path.t, sol.t, w) - w_qs)) / peak
     assert dev["quasi_static"] <= 0.10, dev
     assert dev["undeformed"] >= 0.5, dev             # the start-up ringing it removes
+
+
+@pytest.mark.slow
+def test_modes_file_of_the_example_records_the_running_state(tmp_path):
+    out = tmp_path / "modes.nc"
+    r = CliRunner().invoke(app, ["modes", str(EXAMPLE), "-n", "4", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:
+        q, qd = ds["q_equilibrium"].values, ds["qd_equilibrium"].values
+        names = [str(n) for n in ds["coordinate"].values]
+        assert "quasi-static running state" in ds.attrs["equilibrium"]
+    model = load_model(EXAMPLE)[0].compile()
+    assert names == list(model.top.coord_names)
+    _, gam = (np.asarray(v) for v in _g_and_jac(model, q))
+    assert np.max(np.abs(gam @ qd)) <= 1e-8 * OMEGA       # the loop's speeds at that state
+    w3, w4 = loop_speeds(0.0, OMEGA)
+    assert qd[coords(model, "coupler_joint")] == pytest.approx(w3, rel=1e-3)
+    assert qd[coords(model, "rocker_joint")] == pytest.approx(w4, rel=1e-3)
+    assert qd[coords(model, "crank_joint")] == OMEGA
 
 
 def test_modes_at_speed_are_taken_about_the_running_state_and_at_rest_are_the_rest_ones():

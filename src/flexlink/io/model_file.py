@@ -58,7 +58,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..analyses.initial_state import check_initial
-from ..errors import ModelError, Problem
+from ..errors import ModelError, Problem, unknown_name
 from ..model.topology import check_values
 from ..results.monitors import Monitors, normalize_monitors
 from ..spec import Mechanism
@@ -297,14 +297,37 @@ def _validate(data: dict, text: str, label: str, out: _Loaded, base: Path = Path
                     probs.append(Problem(p.item + (f" (line {line})" if line else ""),
                                          p.message, p.fix))
     for key, a in out.analyses.items():     # initial = "steady" needs an open chain
-        if a.type == "transient" and a.formulation in models:
+        if a.type in ("transient", "sensitivity") and a.formulation in models:
             try:
                 check_initial(models[a.formulation], a.initial)
+                if a.type == "sensitivity":    # its parameters and response, before a run
+                    _check_sensitivity(mech, models[a.formulation], a)
             except ModelError as exc:
-                probs.extend(Problem(f"analysis {key!r}", p.message, p.fix)
+                probs.extend(Problem(f"analysis {key!r}", f"{p.item}: {p.message}"
+                                     if a.type == "sensitivity" else p.message, p.fix)
                              for p in exc.problems)
     out.mechanism = mech
     out.models = models
+
+
+def _check_sensitivity(mech, model, a) -> None:
+    """Raise one `ModelError` for a sensitivity table's start without a derivative, parameters
+    that are not differentiable numbers of the mechanism, and a response `of` that does not
+    parse."""
+    from ..analyses.start_derivative import check_differentiable_start
+    from ..parameters import check_parameters
+    from ..results.expressions import parse_expression
+
+    problems = []
+    for check in (lambda: check_differentiable_start(a.initial),
+                  lambda: check_parameters(mech, list(a.parameters), differentiable=True),
+                  lambda: parse_expression(a.of, model, where="of")):
+        try:
+            check()
+        except ModelError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise ModelError(problems)
 
 
 def _in_folder(it, base: Path):
@@ -322,9 +345,8 @@ def _reference_problems(top, names, probs):
     def check(section, d, key, pool, what):
         v = d.get(key)
         if isinstance(v, str) and v not in pool:
-            probs.append(Problem(f"{section} {d.get('name', '?')!r}", f"{key} {v!r} does not "
-                                 f"exist", f"name one of the {what}: "
-                                 f"{', '.join(sorted(pool)) or 'none defined'}"))
+            msg, fix = unknown_name(what, v, sorted(pool))
+            probs.append(Problem(f"{section} {d.get('name', '?')!r}", f"{key} {v!r} {msg}", fix))
 
     for d in top.joint:
         check("joint", d, "parent", bodies, "bodies")

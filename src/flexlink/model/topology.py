@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from ..elements.family import FAMILIES, family_for
-from ..errors import ModelError, Problem
+from ..errors import ModelError, Problem, unknown_name
 from ..spec import ElasticLink, JointDrive, JointLoad, Mechanism, PointLoad, RigidBody, JointType
 from ..forces import ForceElement
 from .controllers import plan_controllers, plan_limits, plan_tool_frames
@@ -113,10 +113,9 @@ def resolve_place(mech, body_name, at, problems, item, side) -> Place | None:
     try:
         body = mech.item(body_name)
     except KeyError:
-        known = ", ".join(["ground"] + [b.name for b in mech.items
-                                        if isinstance(b, (RigidBody, ElasticLink))])
-        problems.append(Problem(item, f"{side} {body_name!r} does not exist",
-                                f"name one of: {known}"))
+        msg, fix = unknown_name("bodies", body_name, ["ground"] + [
+            b.name for b in mech.items if isinstance(b, (RigidBody, ElasticLink))])
+        problems.append(Problem(item, f"{side} {body_name!r} {msg}", fix))
         return None
     if isinstance(body, ElasticLink):
         n_int = link_intervals(body)
@@ -199,8 +198,8 @@ def _check_structure(mech, joints, tree, cut, placed, bodies, drives, problems):
     for j in joints:
         for side, nm in (("parent", j.parent), ("child", j.child)):
             if nm != "ground" and nm not in bodies:
-                problems.append(Problem(j.name, f"{side} {nm!r} does not exist",
-                                        f"name one of: {', '.join(['ground'] + list(bodies))}"))
+                msg, fix = unknown_name("bodies", nm, ["ground"] + list(bodies))
+                problems.append(Problem(j.name, f"{side} {nm!r} {msg}", fix))
         if j.child == "ground":
             problems.append(Problem(j.name, "child may not be ground", "swap parent and child"))
         if j.name in drives:

@@ -181,6 +181,7 @@ def sweep_page_data(ds, variants: list[int] | None = None, *, title: str | None 
     page's variable selector (`variable`: the initial selection, default the first variant's
     `default_series`) offers the same variables for every variant and keeps its selection when
     the variant changes; the variants share `html_series.MAX_VALUES` numbers."""
+    from ..io.results_command import one_variant
     from .geometry import auto_scale
     from .plots import variant_label
 
@@ -189,7 +190,7 @@ def sweep_page_data(ds, variants: list[int] | None = None, *, title: str | None 
     ks = list(range(ds.sizes["variant"])) if variants is None else list(variants)
     if not ks:
         raise ValueError("no variants to show")
-    views = [ds.isel(variant=k) for k in ks]
+    views = [one_variant(ds, k) for k in ks]     # a periods sweep: each to its own end time
     if scale is None:
         scale = min(auto_scale(v) for v in views)
     if not variable:                # one output for all, so that switching compares like with like
