@@ -21,7 +21,7 @@ import flexlink as fl
 from flexlink.cli import app
 from flexlink.io.model_file import load_model
 from flexlink.analyses.assembly import _g_and_jac
-from flexlink.analyses.initial_state import elastic_coordinates
+from flexlink.analyses.initial_state import elastic_coordinates, equilibrium_start
 from flexlink.analyses.modes import modes
 from flexlink.analyses.running_state import quasi_static, quasi_static_path
 from flexlink.analyses.static import solve_static
@@ -59,6 +59,7 @@ def coords(model, joint):
                                             if c.startswith(joint)))
 
 
+@pytest.mark.slow
 def test_rigid_running_state_has_the_closed_form_loop_speeds():
     model = crank_rocker().compile("rigid")
     st = quasi_static(model, 0.0)
@@ -163,3 +164,15 @@ def test_modes_at_speed_are_taken_about_the_running_state_and_at_rest_are_the_re
     assert r0.frequencies[0] == pytest.approx(pinned, rel=0.01)
     # at speed the coupler's first mode is stiffened by the running state (a few per cent)
     assert 1.0 < res.frequencies[0] / r0.frequencies[0] < 1.05
+
+
+@pytest.mark.slow
+def test_open_chain_at_constant_speed_quasi_static_is_its_steady_state():
+    from flexlink.library import spinning_beam
+
+    model = spinning_beam(EA=1e7, EI=1.0, mass_per_length=1.0, speed=2.0, elements=2).compile()
+    q_s, _ = equilibrium_start(model, 0.0, model.p.q0, model.p.qd0, "steady")
+    st = quasi_static(model, 0.0)
+    np.testing.assert_allclose(st.q, q_s, atol=1e-12 * max(1.0, np.max(np.abs(q_s))))
+    assert np.max(np.abs(st.qd[elastic_coordinates(model)])) <= 1e-12   # steady: no rates
+    assert np.max(np.abs(q_s[elastic_coordinates(model)])) > 0           # but stretched
