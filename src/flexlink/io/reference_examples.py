@@ -299,7 +299,7 @@ type = "sensitivity"
 t_end = 0.05
 dt = 1.0e-4
 initial = "static"
-parameters = ["rod.diameter", "crank_joint.drive.speed"]
+parameters = ["rod.diameter", "rod.E"]
 of = "peak(rod_fibre_stress)"
 ''',
 }
