@@ -155,6 +155,7 @@ def test_html_page_in_headless_chromium(base, tmp_path):
     assert 'data-status="error"' in r.stdout
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_html_page_of_a_mechanism_with_rigid_bodies_and_a_guide(tmp_path):
     """The slider-crank's page (crank, elastic rod, slider block on a ground guide) renders
     without console errors and plots the rod's transverse deflection by default (its chord

@@ -4,6 +4,7 @@ parameters: a model whose parameters are replaced after compiling (`eqx.tree_at`
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import flexlink as fl
 from flexlink.kane.residual import residual
@@ -23,6 +24,7 @@ def _pair():
     return b, c
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_replaced_parameters_reach_the_residual_and_the_run():
     b, c = _pair()
     n = b.top.n_full

@@ -40,6 +40,7 @@ def coarse_crank_rocker(tmp_path, extra: str = "") -> Path:
     return p
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_expressions_are_the_results_file_variables():
     model = spinning_beam(speed=3.0, elements=2).compile()
     sol = fl.simulate(model, 0.2, 0.02)

@@ -52,6 +52,7 @@ def test_default_settings_reach_1e_6_and_second_order(model):
     assert worst[1e-6] < 0.5 * worst[2e-6]
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_model_file_checks_and_assembles(model):
     """The file loads, its loops close at the test set's consistent initial angles (g ≈ 1e-17),
     and the initial accelerations are the test set's (β'' = 14222.44, Θ'' = −10666.83)."""

@@ -14,6 +14,7 @@ def corot16():
     return run_case("very_flexible_pendulum", elements=16, dt=1e-3, series=True)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_lowest_tip_point_with_the_large_rotation_beam(corot16):
     rec = corot16
     assert rec["completed"] and rec["beam"] == "large_rotation"

@@ -74,6 +74,7 @@ def test_rigid_running_state_has_the_closed_form_loop_speeds():
     assert st.qd[coords(model, "rocker_joint")] == pytest.approx(w4, rel=1e-8)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_running_state_of_the_crank_rocker_and_its_rates():
     model = crank_rocker(coupler_elements=4, rocker_elements=2).compile()
     period = 2 * math.pi / OMEGA

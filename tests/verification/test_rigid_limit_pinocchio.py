@@ -69,6 +69,7 @@ def _torques(sol):
     return np.stack([np.asarray(sol.drive_force(j)) for j in ("j1", "j2", "j3")], 1)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_the_rigid_formulation_gives_pinocchios_torques():
     sol = fl.simulate(_flexible_arm(formulation="rigid"), 0.6, 2e-3)
     R, P = _torques(sol), pinocchio_torques(np.asarray(sol.t))

@@ -9,6 +9,7 @@ from flexlink.library import spinning_beam
 CASE = load_case("rotating_cantilever_frequencies")
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_chordwise_and_flapwise_frequencies_within_tolerance_for_all_gamma():
     """Chordwise: the planar spinning beam; flapwise (out of the plane of rotation): the same
     beam in space with the spatial twin family, both to the file's 0.2 % at every gamma."""
