@@ -108,16 +108,19 @@ def test_warm_cli_run_loads_stored_programs_and_gives_the_same_results(tmp_path)
         logging.getLogger("jax").addHandler(H()); logging.getLogger("jax").setLevel(logging.DEBUG)
         from flexlink.cli import app
         try:
-            app(["run", {str(root / 'examples' / 'spin_up_beam.toml')!r}, "--t-end", "0.05",
-                 "-o", sys.argv[1], "--quiet"])
+            app(["run", sys.argv[2], "--t-end", "0.05", "-o", sys.argv[1], "--quiet"])
         except SystemExit:
             pass
         print("TRACED", ",".join(traced))
     """)
     env = dict(os.environ, FLEXLINK_CACHE_DIR=str(tmp_path / "cache"))
+    # rho_inf = 1: the run computes the time-step bound (with rho_inf < 1 it says nothing)
+    model = tmp_path / "spin_up_beam.toml"
+    model.write_text((root / "examples" / "spin_up_beam.toml").read_text()
+                     .replace("rho_inf = 0.9", "rho_inf = 1.0"))
     outs = []
     for k in range(2):
-        r = subprocess.run([sys.executable, "-c", script, str(tmp_path / f"r{k}.nc")],
+        r = subprocess.run([sys.executable, "-c", script, str(tmp_path / f"r{k}.nc"), str(model)],
                            capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)
         assert r.returncode == 0, r.stderr[-2000:]
         line = next(line for line in r.stdout.splitlines() if line.startswith("TRACED "))
