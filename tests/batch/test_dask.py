@@ -163,6 +163,7 @@ def test_workers_auto_runs_a_small_sweep_in_process_and_a_large_one_on_every_cor
     assert auto_workers(one, cpus=8) is None
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_default_workers_is_auto_and_a_small_sweep_runs_in_process(tmp_path):
     r = CliRunner().invoke(app, ["sweep", str(SPIN), "--values", "beam.EI=1e4,2e4", "--t-end",
                                  "0.01", "-o", str(tmp_path / "x.nc"), "--quiet"])

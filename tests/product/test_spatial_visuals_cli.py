@@ -6,6 +6,7 @@ headless Chromium without errors."""
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from flexlink.cli import app
@@ -50,6 +51,7 @@ def _stl(path: Path):
         [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))]), file_format="stl")
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_visuals_from_a_model_file_drawn_by_plot_animate_and_html(tmp_path):
     (tmp_path / "robot").mkdir()
     (tmp_path / "robot" / "tiny.urdf").write_text(URDF)

@@ -70,6 +70,7 @@ def test_the_base_options_compile_the_same_numbers():
     np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-13)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_a_sweep_compiles_its_batch_with_the_batch_options_a_single_run_with_the_base(
         monkeypatch):
     if programs.program_dir() is None:

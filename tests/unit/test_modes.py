@@ -79,6 +79,7 @@ def test_a_model_without_equilibrium_is_refused_with_the_reason():
     assert "hold it with a drive or a spring" in str(err.value)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_flexlink_modes_writes_the_modes_file_and_draws_a_mode(tmp_path):
     mech = cantilever(0.0, 1e-4, elements=4)
     f = tmp_path / "cantilever.toml"

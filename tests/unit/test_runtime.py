@@ -9,6 +9,7 @@ from flexlink import runtime
 from flexlink.library import spin_up_beam
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 @pytest.mark.skipif(runtime.mapping_count() is None, reason="needs /proc/<pid>/maps (Linux)")
 def test_release_frees_the_mappings_of_compiled_programs():
     before = runtime.mapping_count()

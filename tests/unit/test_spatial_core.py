@@ -93,6 +93,7 @@ def test_denavit_hartenberg_frames_match_the_explicit_ones():
     np.testing.assert_allclose(f.p[-1], t[:3, 3], atol=1e-14)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_mass_matrix_is_the_integrators_tangent_at_cM_1():
     """rigid_dynamics.mass_matrix (∂r/∂q̈ by forward mode) = the element-level tangent the
     integrator factors (c_K = c_C = 0, c_M = 1), on a spherical + revolute chain."""

@@ -81,6 +81,7 @@ def _top(theta=0.5, spin=60.0, mass=1.0, l=0.1, i1=0.004, i3=0.006, g=9.81):
     return m.compile(formulation="rigid"), rate, theta
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_heavy_top_precesses_at_the_closed_form_rate():
     model, rate, theta = _top()
     errs = []

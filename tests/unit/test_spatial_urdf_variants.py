@@ -3,6 +3,7 @@ from the ground, against Pinocchio's free-flyer root joint) and with its fixed j
 `WeldJoint`s (massless tool frames and the base welded on) instead of merged. Same coordinate
 maps as tests/unit/spatial_pin.py; 5 seeded states each."""
 import numpy as np
+import pytest
 
 from flexlink.analyses.rigid_dynamics import forward_dynamics, inverse_dynamics, mass_matrix
 from flexlink.io.urdf import load_urdf
@@ -19,6 +20,7 @@ def _full(m):
     return np.triu(m) + np.triu(m, 1).T
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_floating_base_ur5_matches_pinocchio_free_flyer():
     pin = pinocchio_or_skip()
     path = ur5_urdf()

@@ -144,6 +144,7 @@ def test_primitives_and_decimation():
     assert decimate(v2, t2, 1500)[1].shape == t2.shape                 # under budget: kept
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_a_missing_mesh_warns_and_the_picture_is_still_drawn(robot, tmp_path):
     mech = load_urdf(robot)
     (robot.parents[1] / "meshes" / "part.stl").unlink()

@@ -44,6 +44,7 @@ def _frequency_errors(n_el):
     return np.abs(np.asarray(bending[:3]) - exact) / exact
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_clamped_free_frequencies_with_eight_elements():
     assert np.all(_frequency_errors(8) < 1e-3)
 

@@ -26,6 +26,7 @@ def test_energy_of_undamped_elastic_pendulum_is_conserved_at_second_order():
     assert order == pytest.approx(2.0, abs=0.35)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_numerical_damping_removes_energy_when_rho_inf_below_one():
     model = pendulum(elastic=True, length=1.0, mass=1.0, EI=50.0, EA=1e5, elements=3,
                      gravity=9.81).compile()

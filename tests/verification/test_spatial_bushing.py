@@ -54,6 +54,7 @@ def test_the_rest_pose_is_where_the_bushing_holds_the_body():
     np.testing.assert_allclose(np.asarray(measures(model, sol.q)), rest, atol=1e-9)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_the_free_swing_keeps_its_energy():
     """Released from s = 0 around a rest pose: T + ½ Σ k (s − rest)² is constant up to the
     integrator's second-order energy error at ρ∞ = 1 (measured 1.1e-4 at dt = 5e-4 s and

@@ -21,6 +21,7 @@ def _turret(formulation="linear"):
     return mech.compile(formulation=formulation)
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_static_sag_of_the_arm_with_its_payload_is_the_cantilever_closed_form():
     """At rest the tube arm (welded to the turret at its root) carries its own weight q = ρAg
     and the payload's m g at the tip node (a weld at 'tip'): δ = mgL³/3EI + qL⁴/8EI,
@@ -94,6 +95,7 @@ def test_a_spatial_link_bent_past_its_familys_range_is_warned_with_the_remedy():
     assert w[0].value > 0.3
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_a_joint_offset_from_a_link_node_is_a_lever_carried_by_the_node():
     """A 5 kg mass welded 0.12 m beside the tip of a massless tube (parent_offset in the tip
     node's frame): its weight twists the tube by T L/GJ with T = m g e and bends it by
@@ -124,6 +126,7 @@ def test_a_joint_offset_from_a_link_node_is_a_lever_carried_by_the_node():
         bad.compile()
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_a_spring_from_the_ground_to_a_spatial_link_tip_adds_its_stiffness():
     """A spring-damper from the ground point (L, 0, −1) to the tip of a straight tube along x
     (stiffness k, rest length 0.5: a tension k/2 at the undeformed state) pulls the tip down:

@@ -68,6 +68,7 @@ def test_linear_model_diverges_after_the_critical_speed():
     assert abs(v[k] - v_c[k]) < 0.1 * abs(v_c[k])
 
 
+@pytest.mark.slow  # heavy compile: run by .ci/run's slow pass, out of the default run
 def test_simplified_model_equals_coupled_under_prescribed_rotation():
     """With a prescribed rotation the inertia terms of the beam are already linear in the
     elastic coordinates, so the paper's simplified form (eq 19) gives the same deflection."""
