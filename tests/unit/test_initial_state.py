@@ -107,7 +107,7 @@ def test_static_start_of_a_loop_solves_its_equilibrium_holding_the_dof():
     left = r[rows] + gam[:, rows].T @ lam
     assert np.max(np.abs(left)) <= 1e-8 * np.max(np.abs(r[rows]))
     # "steady" on a loop: refused, naming the choice
-    with pytest.raises(ModelError, match='initial = "quasi_static" \(the running state'):
+    with pytest.raises(ModelError, match=r'initial = "quasi_static" \(the running state'):
         equilibrium_start(model, 0.0, q0, qd0, "steady")
     with pytest.raises(ModelError, match="closed loops"):
         fl.simulate(model, 0.01, 1e-3, initial="steady")
