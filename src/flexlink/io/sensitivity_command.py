@@ -149,8 +149,6 @@ def run_sensitivity_command(console, model_file, parameters, of: str | None, *,
     parameters, of and mode the defaults where the analysis is a "sensitivity" table), run
     `sensitivity_record`, print it (`print_sensitivity`) and write it to `json_path`.
     Returns the exit code: 0 done, 2 bad input, 3 the run failed."""
-    from ..errors import ModelError, SimulationError
-
     loaded = load_checked(console, model_file)
     if loaded is None:
         return EXIT_INPUT
@@ -181,20 +179,32 @@ def run_sensitivity_command(console, model_file, parameters, of: str | None, *,
         return EXIT_INPUT
     console.print(f"{model_file}: the run of analysis {key!r}, formulation {a.formulation}",
                   markup=False)
+    rec = _printed_record(console, model_file, mech, a, params, of, mode=mode, t_end=t_end,
+                          initial=initial, where="--of")
+    if isinstance(rec, int):
+        return rec
+    if json_path is not None:
+        console.print(f"  sensitivities: {write_sensitivity_json(json_path, rec)}",
+                      markup=False)
+    return EXIT_OK
+
+
+def _printed_record(console, path, mech, a, parameters, of, **kw):
+    """`sensitivity_record(mech, a, parameters, of, **kw)` printed (`print_sensitivity`), or
+    the exit code after printing why: 2 for a bad expression or parameter, 3 for a failed
+    run."""
+    from ..errors import ModelError, SimulationError
+
     try:
-        rec = sensitivity_record(mech, a, params, of, mode=mode, t_end=t_end, initial=initial,
-                                 where="--of")
+        rec = sensitivity_record(mech, a, parameters, of, **kw)
     except ModelError as exc:
-        print_problems(console, model_file, exc.problems)
+        print_problems(console, path, exc.problems)
         return EXIT_INPUT
     except SimulationError as exc:
         console.print(f"  FAILED: {exc}", style="bold red", markup=False)
         return EXIT_FAILED
     print_sensitivity(console, rec)
-    if json_path is not None:
-        console.print(f"  sensitivities: {write_sensitivity_json(json_path, rec)}",
-                      markup=False)
-    return EXIT_OK
+    return rec
 
 
 def sensitivity_json_path(out: Path, key: str) -> Path:
@@ -209,18 +219,10 @@ def run_sensitivity_analysis(console, path, mech, key: str, a, out, t_end=None) 
     the --t-end override `t_end` where given), print it and write it to
     `sensitivity_json_path(out, key)`. Returns the exit code (0, 2 for a bad expression or
     parameter, 3 for a failed run)."""
-    from ..errors import ModelError, SimulationError
-
-    try:
-        rec = sensitivity_record(mech, a, a.parameters, a.of, mode=a.mode, t_end=t_end,
-                                 where=f"analysis {key!r}.of")
-    except ModelError as exc:
-        print_problems(console, path, exc.problems)
-        return EXIT_INPUT
-    except SimulationError as exc:
-        console.print(f"  FAILED: {exc}", style="bold red", markup=False)
-        return EXIT_FAILED
-    print_sensitivity(console, rec)
+    rec = _printed_record(console, path, mech, a, a.parameters, a.of, mode=a.mode,
+                          t_end=t_end, where=f"analysis {key!r}.of")
+    if isinstance(rec, int):
+        return rec
     rec = {"analysis": key, "model_file": str(path), **rec}
     p = write_sensitivity_json(sensitivity_json_path(out, key), rec)
     console.print(f"  sensitivities: {p}", markup=False)
