@@ -64,6 +64,7 @@ from ..results.monitors import Monitors, normalize_monitors
 from ..spec import Mechanism
 from ..visual import Visual
 from .model_writer import dumps_model, mechanism_tables, save_model
+from .studies import STUDIES, study_check
 from .schema import (ANALYSIS_TYPES, FORMULATIONS, SCHEMA_VERSION, SECTIONS, FileS, ModesS,
                      StaticS, TransientS, as_tuples, describe, fmt, section_adapter)
 
@@ -305,6 +306,13 @@ def _validate(data: dict, text: str, label: str, out: _Loaded, base: Path = Path
             except ModelError as exc:
                 probs.extend(Problem(f"analysis {key!r}", f"{p.item}: {p.message}"
                                      if a.type == "sensitivity" else p.message, p.fix)
+                             for p in exc.problems)
+        check = study_check(a.type) if a.type in STUDIES else None
+        if check is not None and a.formulation in models:    # flexlink.io.studies
+            try:
+                check(mech, models[a.formulation], a)
+            except ModelError as exc:
+                probs.extend(Problem(f"analysis {key!r}", f"{p.item}: {p.message}", p.fix)
                              for p in exc.problems)
     out.mechanism = mech
     out.models = models

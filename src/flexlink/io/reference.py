@@ -28,7 +28,8 @@ from ..spec import (ElasticLink, JointController, JointLoad, PointLoad, RigidBod
                     Visual)
 from . import reference_examples as ex
 from . import reference_spatial as sp
-from .schema import FileS, ModesS, SensitivityS, StaticS, TransientS, _AnalysisS
+from .schema import FileS, _AnalysisS, analysis_classes
+from .studies import STUDIES
 
 #: units that may be empty: keys whose value is not a number
 UNITLESS_TYPES = ("string", "boolean", "inline table", "table", "array of tables",
@@ -228,10 +229,10 @@ def tables() -> list[Table]:
                          ("tool_frame", ToolFrame), ("visual", Visual)):
         out.append(Table(f"[[{section}]]", section, cls, *s[section]))
     out.append(Table("[[analysis]]", "analysis", _AnalysisS, ex.ANALYSIS_INTRO, ""))
-    for tag, cls in (("transient", TransientS), ("static", StaticS), ("modes", ModesS),
-                     ("sensitivity", SensitivityS)):
+    for tag, cls in analysis_classes().items():     # built-in, then the registered studies
+        example = ex.ANALYSES[tag] if tag in ex.ANALYSES else STUDIES[tag].example
         out.append(Table(f'[[analysis]] type = "{tag}"', f"analysis.{tag}", cls,
-                         _first_paragraph(cls), ex.ANALYSES[tag], skip=_AnalysisS, level=3))
+                         _first_paragraph(cls), example, skip=_AnalysisS, level=3))
     out.append(Table("[monitors]", "monitors", Monitors, *s["monitors"]))
     return out
 

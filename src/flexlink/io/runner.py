@@ -262,6 +262,7 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
     from ..errors import FlexlinkError, FlexlinkValidityWarning, SimulationError
     from ..results.dataset import to_dataset
     from .netcdf import write_results
+    from .studies import STUDIES, study_runner
 
     path = Path(path)
     if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
@@ -333,6 +334,11 @@ def run_file(console, path, out=None, t_end=None, only=None, quiet=False,
 
                 code = max(code, run_sensitivity_analysis(console, path, mech, key, a, out,
                                                           t_end))
+                continue
+            elif a.type in STUDIES:     # flexlink.io.studies: prints, writes, returns its code
+                code = max(code, study_runner(a.type)(console, path, mech, key, a, model,
+                                                      _out_path(out, key, first)))
+                first = False
                 continue
             elif a.type == "static":
                 st = solve_static(model, a.t, linear=a.linear)

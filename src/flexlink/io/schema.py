@@ -21,6 +21,7 @@ from ..drives import DRIVE_LAWS
 from ..forces import Actuator, Bushing, SpringDamper
 from ..integrators.generalized_alpha import GeneralizedAlpha
 from ..keys import key
+from .studies import STUDIES, study_schema
 from ..spec import (JOINT_TYPES, ElasticLink, JointController, JointLoad, PointLoad, RigidBody,
                     ToolFrame, Visual)
 
@@ -180,9 +181,16 @@ class SensitivityS(TransientS):
                                               "'forward' (one pass per parameter); both exact")
 
 
-AnalysisS = Annotated[Union[TransientS, StaticS, ModesS, SensitivityS],
-                      Field(discriminator="type")]
-ANALYSIS_TYPES = ("transient", "static", "modes", "sensitivity")
+#: the built-in analyses; the studies (periodic, linearize, campbell, ...) are registered in
+#: `flexlink.io.studies` and join the [[analysis]] union when it is first built
+BUILTIN_ANALYSES = {"transient": TransientS, "static": StaticS, "modes": ModesS,
+                    "sensitivity": SensitivityS}
+ANALYSIS_TYPES = tuple(BUILTIN_ANALYSES) + tuple(STUDIES)
+
+
+def analysis_classes() -> dict:
+    """Every [[analysis]] type → its schema class (built-in first, then the studies)."""
+    return {**BUILTIN_ANALYSES, **{t: study_schema(t) for t in STUDIES}}
 
 
 def _section(name: str, what: str):
@@ -261,7 +269,8 @@ def section_adapter(section: str) -> TypeAdapter:
     if section == "analysis":
         key = ("analysis",)
         if key not in _ADAPTERS:
-            _ADAPTERS[key] = TypeAdapter(AnalysisS)
+            _ADAPTERS[key] = TypeAdapter(Annotated[Union[tuple(analysis_classes().values())],
+                                                   Field(discriminator="type")])
         return _ADAPTERS[key]
     return TypeAdapter(SECTIONS[section])
 
@@ -273,8 +282,7 @@ def tag_classes() -> dict:
     """Every tag of the schema (joint types, drive laws, analyses) → its class."""
     out = {t: c for t, c in DRIVE_LAWS.items()}
     out.update(JOINT_TYPES)
-    out.update({"transient": TransientS, "static": StaticS, "modes": ModesS,
-                "sensitivity": SensitivityS})
+    out.update(analysis_classes())
     return out
 
 
