@@ -61,6 +61,8 @@ from .analyses.modes import ModalResult, modes  # noqa: E402
 from .analyses.simulate import simulate  # noqa: E402
 from .analyses.static import StaticSolution, solve_static  # noqa: E402
 from .analyses.sensitivity import SensitivityResult, sensitivity  # noqa: E402
+from .analyses.linearize import linearize  # noqa: E402
+from .results.linear_model import LinearModel, read_linear_model  # noqa: E402
 from .results.traced import TracedSolution  # noqa: E402
 from .analyses.sweep import SweepResult, sweep  # noqa: E402
 from . import parameters  # noqa: E402
