@@ -58,6 +58,8 @@ _enable_compilation_cache()
 
 from . import drives  # noqa: E402
 from .analyses.modes import ModalResult, modes  # noqa: E402
+from .analyses.campbell import campbell  # noqa: E402
+from .results.campbell_result import CampbellResult  # noqa: E402
 from .analyses.simulate import simulate  # noqa: E402
 from .analyses.static import StaticSolution, solve_static  # noqa: E402
 from .analyses.sensitivity import SensitivityResult, sensitivity  # noqa: E402
@@ -95,6 +97,7 @@ __all__ = [
     "SensitivityResult", "SmoothStep", "Solution", "SpinUp", "StaticSolution", "SweepResult",
     "TracedSolution", "ValidityWarning", "sensitivity", "drives", "load_results",
     "modes", "parameters", "register_joint", "simulate", "solve_static", "sweep",
+    "campbell", "CampbellResult",
     "write_results", "CylindricalJoint", "FreeJoint", "PlanarJoint", "SpatialPrismaticJoint",
     "SpatialRevoluteJoint", "SphericalJoint", "UniversalJoint", "WeldJoint",
     "JointController", "Quintic", "Spline", "ToolFrame", "Visual",

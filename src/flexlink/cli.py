@@ -388,6 +388,7 @@ def main():  # pragma: no cover
 
 # the picture commands, registered on `app` by their module
 from .cli_pictures import animate, export, html  # noqa: E402
+from . import cli_campbell  # noqa: E402,F401  (flexlink campbell)
 
 __all__ = ["animate", "app", "export", "html", "main"]
 

@@ -67,3 +67,4 @@ def study_check(tag: str):
     """The check function of a registered study, or None."""
     ref = STUDIES[tag].check
     return None if ref is None else _load(ref)
+register(Study("campbell", "io.campbell_command:CampbellS", "io.campbell_command:run", "io.campbell_command:check", '[[analysis]]\ntype = "campbell"\ndrive = "crank_joint"\nspeeds = {start = 0.0, stop = 3000.0, count = 31}\nspeed_unit = "rpm"\nengine_orders = [1, 2, 3]\n'))
