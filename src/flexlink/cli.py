@@ -389,6 +389,7 @@ def main():  # pragma: no cover
 # the picture commands, registered on `app` by their module
 from .cli_pictures import animate, export, html  # noqa: E402
 from . import cli_campbell  # noqa: E402,F401  (flexlink campbell)
+from . import cli_linearize  # noqa: E402,F401  (flexlink linearize)
 
 __all__ = ["animate", "app", "export", "html", "main"]
 

@@ -68,3 +68,4 @@ def study_check(tag: str):
     ref = STUDIES[tag].check
     return None if ref is None else _load(ref)
 register(Study("campbell", "io.campbell_command:CampbellS", "io.campbell_command:run", "io.campbell_command:check", '[[analysis]]\ntype = "campbell"\ndrive = "crank_joint"\nspeeds = {start = 0.0, stop = 3000.0, count = 31}\nspeed_unit = "rpm"\nengine_orders = [1, 2, 3]\n'))
+register(Study("linearize", "io.linearize_command:LinearizeS", "io.linearize_command:run", "io.linearize_command:check", '[[analysis]]\ntype = "linearize"\ninputs = ["tip_load.y"]\noutputs = ["beam_tip_transverse", "beam@tip.y"]\nbode_frequencies = [10.0, 10000.0]\n'))
