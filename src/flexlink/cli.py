@@ -390,6 +390,7 @@ def main():  # pragma: no cover
 from .cli_pictures import animate, export, html  # noqa: E402
 from . import cli_campbell  # noqa: E402,F401  (flexlink campbell)
 from . import cli_linearize  # noqa: E402,F401  (flexlink linearize)
+from . import cli_periodic  # noqa: E402,F401  (flexlink periodic, flexlink stability)
 
 __all__ = ["animate", "app", "export", "html", "main"]
 

@@ -303,7 +303,7 @@ def floquet(orbit, *, tol: float = 1e-6) -> FloquetResult:
     solution's model (module doc). tol: |μ| within 1 ± tol is 'marginal'.
     Returns a `FloquetResult`."""
     sol = getattr(orbit, "solution", None)
-    model = getattr(sol, "model", None)
+    model = getattr(orbit, "model", None) or getattr(sol, "model", None)
     coords = np.asarray(orbit.coordinates, dtype=int)
     null, n_full = None, None
     if model is not None:
