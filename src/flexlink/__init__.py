@@ -63,6 +63,7 @@ from .results.campbell_result import CampbellResult  # noqa: E402
 from .analyses.simulate import simulate  # noqa: E402
 from .analyses.static import StaticSolution, solve_static  # noqa: E402
 from .analyses.sensitivity import SensitivityResult, sensitivity  # noqa: E402
+from .analyses.periodic import PeriodicOrbit, periodic_orbit  # noqa: E402
 from .analyses.floquet import FloquetResult, floquet  # noqa: E402
 from .analyses.stability_chart import StabilityChart, stability_chart  # noqa: E402
 from .analyses.linearize import linearize  # noqa: E402
@@ -100,7 +101,8 @@ __all__ = [
     "TracedSolution", "ValidityWarning", "sensitivity", "drives", "load_results",
     "modes", "parameters", "register_joint", "simulate", "solve_static", "sweep",
     "campbell", "CampbellResult",
-    "floquet", "FloquetResult", "stability_chart", "StabilityChart",
+    "periodic_orbit", "PeriodicOrbit", "floquet", "FloquetResult", "stability_chart",
+    "StabilityChart", "linearize", "LinearModel", "read_linear_model",
     "write_results", "CylindricalJoint", "FreeJoint", "PlanarJoint", "SpatialPrismaticJoint",
     "SpatialRevoluteJoint", "SphericalJoint", "UniversalJoint", "WeldJoint",
     "JointController", "Quintic", "Spline", "ToolFrame", "Visual",
