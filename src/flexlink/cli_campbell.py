@@ -91,11 +91,13 @@ def run_campbell_command(console, model_file: Path, *, speeds: str | None = None
         return EXIT_FAILED
     print_campbell(console, res)
     if output is not None:
-        p = res.write(output, model_file=str(model_file))
+        from .io.netcdf import write_results
+        p = write_results(res.to_dataset(model_file=str(model_file)), output)
         console.print(f"  results: {p}", markup=False)
     if plot is not None:
         try:
-            res.plot(plot)
+            from .viz.campbell_plot import plot_campbell
+            plot_campbell(res, plot)
         except ValueError as exc:
             return bad(str(exc))
         console.print(f"  picture: {plot}", markup=False)

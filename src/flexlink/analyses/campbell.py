@@ -33,11 +33,11 @@ import numpy as np
 from ..drives import ConstantSpeed
 from ..errors import ModelError, Problem, unknown_name
 from ..model.model import Model
+from ..results.campbell_result import KINDS
 from ..spec import JOINT_TYPES
 from .modes import mac, modes
 
 DEFAULT_ORDERS = (1, 2, 3, 4, 5, 6)
-KINDS = ("flapwise", "chordwise", "axial", "torsional", "bending", "rigid")
 _DEGENERATE = 1e-6     # relative frequency gap below which modes count as degenerate
 
 
@@ -56,40 +56,56 @@ def constant_speed_drives(model: Model) -> dict[str, int]:
     return out
 
 
-def _drive_problem(model: Model, drive: str | None) -> Problem | None:
-    """The problem with the drive choice (None: fine)."""
-    found = constant_speed_drives(model)
-    if drive is None:
-        if len(found) == 1:
-            return None
-        return Problem("drive", "the model has no joint with a constant-speed drive" if not found
-                       else f"the model has {len(found)} constant-speed drives "
-                       f"({', '.join(found)}): which one is varied is not clear",
-                       "name the joint whose speed the diagram varies: drive = 'JOINT'"
-                       if found else "give the spinning joint a drive "
-                       "{law = \"constant_speed\", speed = ...}")
-    names = [j.name for j in model.top.joints]
-    if drive not in names:
-        msg, fix = unknown_name("joints", drive, names)
-        return Problem("drive", f"{drive!r} {msg}", fix)
+def _spinning_joints(model: Model) -> list:
+    """The joints with an angle coordinate (revolute ones): the candidates of a drive."""
+    return [jt for jt in model.top.joints
+            if any(u == "rad" for _, u in JOINT_TYPES[jt.type].coordinates)]
+
+
+def _joint_problem(model: Model, drive: str, found: dict) -> Problem | None:
+    """The problem with joint `drive` as the diagram's drive (None: fine)."""
     if drive in found:
         return None
     jt = next(j for j in model.top.joints if j.name == drive)
     pres = list(model.top.prescribed)
     driven = [c for c in jt.coords if c in pres]
+    fix = f"give joint {drive!r} drive = {{law = \"constant_speed\", speed = ...}}"
     if not driven:
-        return Problem("drive", f"joint {drive!r} has no drive (it moves freely)",
-                       f"give joint {drive!r} drive = {{law = \"constant_speed\", speed = ...}}"
-                       + (f", or name a driven joint: {', '.join(found)}" if found else ""))
+        return Problem("drive", f"joint {drive!r} has no drive (it moves freely): a Campbell "
+                       "diagram varies the speed of a constant-speed drive",
+                       fix + (f", or name a driven joint: {', '.join(found)}" if found else ""))
     law = getattr(model.p.drives[pres.index(driven[0])], "law", None)
     if law is not ConstantSpeed:
         tag = getattr(law, "model_fields", {}).get("law")
         tag = tag.default if tag is not None else getattr(law, "__name__", "?")
         return Problem("drive", f"joint {drive!r} is driven by the law {tag!r}, not at constant "
-                       "speed: a Campbell diagram needs a steady speed",
-                       f"give joint {drive!r} drive = {{law = \"constant_speed\", speed = ...}}")
+                       "speed: a Campbell diagram needs a steady speed", fix)
     return Problem("drive", f"joint {drive!r} is driven along a length, not an angle: a "
                    "Campbell diagram varies a rotation speed", "name a revolute joint's drive")
+
+
+def _drive_problem(model: Model, drive: str | None) -> Problem | None:
+    """The problem with the drive choice (None: fine)."""
+    found = constant_speed_drives(model)
+    if drive is not None:
+        names = [j.name for j in model.top.joints]
+        if drive not in names:
+            msg, fix = unknown_name("joints", drive, names)
+            return Problem("drive", f"{drive!r} {msg}", fix)
+        return _joint_problem(model, drive, found)
+    if len(found) == 1:
+        return None
+    if found:
+        return Problem("drive", f"the model has {len(found)} constant-speed drives "
+                       f"({', '.join(found)}): which one is varied is not clear",
+                       "name the joint whose speed the diagram varies: drive = 'JOINT'")
+    spin = _spinning_joints(model)
+    if len(spin) == 1:                  # the only candidate: say what is wrong with it
+        return _joint_problem(model, spin[0].name, found)
+    return Problem("drive", "the model has no joint with a constant-speed drive"
+                   + (f" (revolute joints: {', '.join(j.name for j in spin)})" if spin else ""),
+                   "give the spinning joint drive = {law = \"constant_speed\", speed = ...} "
+                   "and name it: drive = 'JOINT'")
 
 
 def campbell_problems(model: Model, drive: str | None, speeds, n_modes: int = 6,

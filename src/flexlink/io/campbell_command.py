@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, TypeAdapter, WrapValidator
 
 from ..keys import key
 from .schema import _AnalysisS, _S
@@ -34,6 +34,20 @@ class SpeedRangeS(_S):
     count: Annotated[int, Field(ge=2, le=10000)] = key(unit="-", doc="the number of speeds")
 
 
+_SPEED_LIST = TypeAdapter(list[float])
+
+
+def _one_form(value, handler):
+    """Validate speeds as the one form it is written in (a list, or a table {start, stop,
+    count}), so a mistake gives one error about that form, not one per form."""
+    if isinstance(value, dict):
+        return SpeedRangeS.model_validate(value)
+    if isinstance(value, (list, tuple)):
+        return _SPEED_LIST.validate_python(list(value))
+    raise ValueError(f"must be a list of speeds, e.g. [0.0, 100.0, 200.0], or a table "
+                     f"{{start = 0.0, stop = 100.0, count = 21}}, got {value!r}")
+
+
 class CampbellS(_AnalysisS):
     """Campbell diagram (`flexlink.campbell`): the modes about the steady state at each speed
     of one constant-speed drive, paired across speeds by MAC, with the crossings of the
@@ -43,7 +57,7 @@ class CampbellS(_AnalysisS):
     type: Literal["campbell"] = key(unit="", doc="the analysis type")
     drive: str | None = key(None, unit="", default_text="the only constant-speed drive",
                             doc="the joint whose constant-speed drive the diagram varies")
-    speeds: list[float] | SpeedRangeS = key(
+    speeds: Annotated[list[float] | SpeedRangeS, WrapValidator(_one_form)] = key(
         unit="rad/s or rpm", type_text="array of numbers, or table {start, stop, count}",
         default_text="required", doc="the drive speeds (≥ 0, strictly increasing, at least "
         "two): a list, or {start, stop, count} for count evenly spaced speeds")
@@ -149,6 +163,7 @@ def run(console, path, mech, key_, a: CampbellS, model, out_path) -> int:
     console.print(f"  results: {p}", markup=False)
     pic = plot_path(out_path, a.plot)
     if pic is not None:
-        res.plot(pic)
+        from ..viz.campbell_plot import plot_campbell
+        plot_campbell(res, pic)
         console.print(f"  picture: {pic}", markup=False)
     return EXIT_OK

@@ -15,6 +15,9 @@ import numpy as np
 
 from .._version import __version__
 
+# the directions of a mode's kinetic energy, the kinds of the curves' labels
+KINDS = ("flapwise", "chordwise", "axial", "torsional", "bending", "rigid")
+
 
 @dataclass(frozen=True)
 class Crossing:
@@ -83,12 +86,16 @@ class CampbellResult:
     [rad/s] (NaN: unstable there); damped_frequencies: (n_s, n_c) Im s [rad/s];
     damping_ratio: (n_s, n_c) ζ [-]; labels: (n_c,) e.g. 'flapwise 1'; kinds: (n_c,) the label
     without its number; energy_shares: (n_c, n_kinds) the mean kinetic-energy share of each
-    kind (`analyses.campbell.KINDS`); mac: (n_s, n_c) the MAC of each curve's shape with its
+    kind (`KINDS`); mac: (n_s, n_c) the MAC of each curve's shape with its
     shape at the previous speed (1 at the first); engine_orders: (n_o,); crossings: the
     `Crossing`s (filled from the above when not given); drive: the joint varied; shapes:
     (n_s, n_full, n_c) the curves' (complex) shapes (not written to the file); mode_index:
     (n_s, n_c) the curve's row among the modes at each speed (0 = lowest); equilibrium: per
-    speed, the state linearized about; warnings: uncertain pairings."""
+    speed, the state linearized about; warnings: uncertain pairings.
+
+    The results file: `flexlink.write_results(res.to_dataset(), path)`, read back with
+    `CampbellResult.from_dataset(flexlink.load_results(path))`; the picture:
+    `flexlink.viz.campbell_plot.plot_campbell(res, path)`."""
 
     speeds: np.ndarray
     frequencies: np.ndarray
@@ -147,8 +154,6 @@ class CampbellResult:
         crossings (crossing_order, crossing_curve, crossing_label, crossing_speed [rad/s],
         crossing_speed_rpm, crossing_frequency [Hz])."""
         import xarray as xr
-
-        from ..analyses.campbell import KINDS
 
         def var(dims, v, long, units):
             return (dims, np.asarray(v), {"long_name": long, "units": units})
@@ -219,15 +224,3 @@ class CampbellResult:
                    warnings=[w for w in str(ds.attrs.get("warnings", "")).split("; ") if w],
                    model_name=str(ds.attrs.get("title", "")).removeprefix(
                        "Campbell diagram of "))
-
-    def write(self, path, *, model_file: str | None = None):
-        """Write the results file (NetCDF, atomically); returns its path."""
-        from ..io.netcdf import write_results
-
-        return write_results(self.to_dataset(model_file=model_file), path)
-
-    def plot(self, path, **kwargs):
-        """Draw the diagram to `path` (`flexlink.viz.campbell_plot.plot_campbell`)."""
-        from ..viz.campbell_plot import plot_campbell
-
-        return plot_campbell(self, path, **kwargs)
