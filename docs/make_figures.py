@@ -91,6 +91,17 @@ def screenshot(exe: str, page: Path, frame: int, path: Path, profile: Path) -> N
     shrink(path)
 
 
+def campbell_figure(work: Path) -> Path:
+    """The Campbell diagram of examples/rotating_blade.toml (`flexlink campbell`, the file's
+    speeds 0-1500 rpm, 5 curves, orders 1-4; half a minute), as docs/figures/
+    campbell_rotating_blade.png; its results file stays in `work`. Returns the figure's path."""
+    path = FIGURES / "campbell_rotating_blade.png"
+    flexlink("campbell", ROOT / "examples" / "rotating_blade.toml", "-o",
+             work / "rotating_blade_campbell.nc", "--plot", path)
+    shrink(path)
+    return path
+
+
 def main(argv=None) -> int:
     """Make the figures (module doc)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -129,7 +140,76 @@ def make(work: Path, reuse: bool) -> int:
         k = int(np.argmin(np.abs(np.asarray(ds["time"].values) - times[0])))
         screenshot(exe, page, k, FIGURES / f"{name}_html.png", work / "profile")
         print(f"wrote {FIGURES / f'{name}_html.png'}")
+    print(f"wrote {campbell_figure(work)}")
     return 0
+
+
+def slider_crank_stability(speeds=None, *, elements: int = 3, steps: int = 200,
+                           path: Path | None = None, log=print):
+    """The stability chart of examples/slider_crank_periodic.toml over the crank speed ω
+    [rad/s] (default 100 … 600 in steps of 10), drawn to docs/figures/slider_crank_stability.png
+    (docs/floquet.md). Returns the `StabilityChart`.
+
+    Each point is computed at the file's speed ω0 = 150 rad/s and step dt = T0/`steps` with
+    the rod's E scaled by (ω0/ω)² and its rayleigh_beta by ω/ω0: with no gravity the equations
+    in the time τ = (ω/ω0) t are those of the mechanism at ω (every stiffness ∝ E, the
+    damping βK), so the multipliers of the discrete orbit (N = `steps` per period) are the
+    same (docs/floquet.md: checked against the direct run). All points then share one step
+    program: a sweep of the drive speed itself changes dt, which the shooting compiles
+    anew for each point. `elements`: the rod's mesh. Call it as
+    ``python3 -c "import docs.make_figures as m; m.slider_crank_stability()"``."""
+    import math
+    import time
+
+    import numpy as np
+
+    import flexlink as fl
+    from flexlink.analyses.stability_chart import StabilityChart
+    from flexlink.io.model_file import load_model
+    from flexlink.parameters import _resolve, with_parameters
+    from flexlink.viz.stability_plot import plot_stability_chart
+
+    speeds = np.arange(100.0, 601.0, 10.0) if speeds is None else np.asarray(speeds, float)
+    mech, analyses = load_model(ROOT / "examples" / "slider_crank_periodic.toml")
+    a = next(a for a in analyses.values() if a.type == "periodic")
+    w0, E0, beta0 = (float(_resolve(mech, p)[1]) for p in
+                     ("crank_joint.drive.speed", "rod.E", "rod.rayleigh_beta"))
+    T0 = 2 * math.pi / w0
+    integ = a.integrator()
+    largest, physical = np.full(speeds.size, np.nan), np.full(speeds.size, np.nan)
+    verdict = np.full(speeds.size, "failed", dtype=object)
+    iters = np.zeros(speeds.size, dtype=int)
+    failures, results = {}, {}
+    started = time.perf_counter()
+    for k, w in enumerate(speeds):
+        s = w / w0
+        m = with_parameters(mech, {"rod.elements": elements, "rod.E": E0 / s ** 2,
+                                   "rod.rayleigh_beta": beta0 * s}).compile(a.formulation)
+        try:
+            orb = fl.periodic_orbit(m, dt=T0 / steps, integrator=integ, tol=1e-9)
+            res = fl.floquet(orb, tol=a.floquet_tol)
+        except fl.SimulationError as exc:
+            failures[(k,)] = str(exc)
+            log(f"{w:7.1f} rad/s: no orbit ({str(exc)[:80]})")
+            continue
+        largest[k], physical[k], verdict[k] = res.largest, res.physical_modulus[0], res.verdict
+        iters[k], results[(k,)] = orb.iterations, res
+        log(f"{w:7.1f} rad/s: max |mu| = {res.largest:.6f} ({res.verdict}), "
+            f"{res.frequency_hz[0] * s:.1f} Hz, {orb.iterations} Newton, "
+            f"[{time.perf_counter() - started:.0f} s]")
+    chart = StabilityChart(("crank_joint.drive.speed",), (speeds,), ("rad/s",), largest,
+                           physical, verdict.astype(str), iters, 2 * math.pi / speeds,
+                           np.full(speeds.size, steps), float(integ.rho_inf), failures,
+                           results, time.perf_counter() - started)
+    out = FIGURES / "slider_crank_stability.png" if path is None else Path(path)
+    fig = plot_stability_chart(chart, out, title=f"flexible slider-crank: rod {elements} "
+                               f"elements, rayleigh_beta = {beta0:g} s, rho_inf = "
+                               f"{integ.rho_inf:g}, {steps} steps per period")
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+    shrink(out)
+    log(f"unstable: {chart.unstable_ranges()}; wrote {out} ({chart.wall:.0f} s)")
+    return chart
 
 
 if __name__ == "__main__":
