@@ -96,8 +96,11 @@ def campbell_figure(work: Path) -> Path:
     speeds 0-1500 rpm, 5 curves, orders 1-4; half a minute), as docs/figures/
     campbell_rotating_blade.png; its results file stays in `work`. Returns the figure's path."""
     path = FIGURES / "campbell_rotating_blade.png"
-    flexlink("campbell", ROOT / "examples" / "rotating_blade.toml", "-o",
-             work / "rotating_blade_campbell.nc", "--plot", path)
+    # the CLI's app called directly: `python -m flexlink.cli` imports flexlink.cli twice
+    subprocess.run([sys.executable, "-c", "from flexlink.cli import app; app()", "campbell",
+                    str(ROOT / "examples" / "rotating_blade.toml"), "-o",
+                    str(work / "rotating_blade_campbell.nc"), "--plot", str(path)],
+                   check=True, env=_env(), cwd=ROOT)
     shrink(path)
     return path
 
