@@ -58,6 +58,20 @@ def coordinate_units(model: Model) -> list[str]:
     return units
 
 
+def _no_independent(n_c: int, n_free: int, what: str) -> ModelError:
+    """The error of a loop whose n_c constraint rows leave none of its n_free free
+    coordinates independent."""
+    if n_c == 0:
+        return ModelError([Problem(what, "every coordinate is driven or fixed: there is no "
+                                   "free coordinate to linearize over",
+                                   "remove a drive, or make a link elastic")])
+    return ModelError([Problem(what, f"the loops' {n_c} constraint rows fix all {n_free} free "
+                               "coordinates: no independent coordinate is left to linearize "
+                               "over (a structure, not a mechanism)",
+                               "free a joint of the loop (remove a drive or a cut joint's "
+                               "constraint), or make a link elastic")])
+
+
 def independent_basis(gamma_f: np.ndarray, what: str = "linearize"):
     """(N (n_free, n_η), independent (n_η,) positions among the free coordinates) with
     δq_free = N δη for Γ_f δq_free = 0: pivoted QR picks the dependent columns. Raises
@@ -71,11 +85,7 @@ def independent_basis(gamma_f: np.ndarray, what: str = "linearize"):
     rank = int(np.sum(diag > 1e-10 * max(diag[0], 1e-300))) if diag.size else 0
     dep, ind = np.sort(piv[:rank]), np.sort(piv[rank:])
     if ind.size == 0:
-        raise ModelError([Problem(what, f"the loops' {gamma_f.shape[0]} constraints fix all "
-                                  f"{n_free} free coordinates: no independent coordinate is "
-                                  "left to linearize over (a structure, not a mechanism)",
-                                  "free a joint of the loop (remove a drive or a cut joint's "
-                                  "constraint), or make a link elastic")])
+        raise _no_independent(gamma_f.shape[0], n_free, what)
     n = np.zeros((n_free, ind.size))
     n[ind, np.arange(ind.size)] = 1.0
     n[dep] = -np.linalg.lstsq(gamma_f[:, dep], gamma_f[:, ind], rcond=None)[0]
@@ -183,6 +193,8 @@ def linearize(model, *, t: float = 0.0, about="equilibrium", inputs=(), outputs=
     release_programs_if_needed()
     ins = resolve_inputs(model, inputs, mechanism)
     outs = resolve_outputs(model, outputs)
+    if model.top.n_free <= model.top.n_constraints:      # before the state's solve (cheap)
+        raise _no_independent(model.top.n_constraints, model.top.n_free, "linearize")
     states, what = _state(model, about, t)
     parts = [_one(model, ins, outs, *s) for s in states]
     names = model.top.coord_names

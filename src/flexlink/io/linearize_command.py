@@ -104,8 +104,9 @@ def print_linear_model(console, lm) -> None:
 
 def _bode(console, lm, a, p: Path) -> None:
     import numpy as np
+    from ..viz.bode import bode_plot
     w = np.geomspace(a.bode_frequencies[0], a.bode_frequencies[1], a.bode_points)
-    lm.bode(p, omega=w)
+    bode_plot(lm, omega=w, path=p)
     console.print(f"  Bode plot: {p}", markup=False)
 
 

@@ -1,4 +1,5 @@
-"""A linearized model: state-space matrices with named states, inputs and outputs.
+"""A linearized model: state-space matrices with named states, inputs and outputs (its Bode
+plot: `flexlink.viz.bode.bode_plot(lm, path=...)`).
 
     ẋ = A x + B u,   y = C x + D u
 
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["LinearModel", "read_linear_model"]
+__all__ = ["LinearModel", "read_linear_model", "control_names"]
 
 
 @dataclass
@@ -102,22 +103,20 @@ class LinearModel:
 
     def to_control(self):
         """The model as a python-control `control.StateSpace` with the state, input and
-        output names. Needs python-control (``pip install control``)."""
+        output names; python-control takes no '.' in a signal name, so each '.' becomes '_'
+        ('tip_load.y' → 'tip_load_y', `control_names`). Needs python-control
+        (``pip install control``)."""
         self._single("to_control")
         try:
             import control
         except ImportError:
             raise ImportError("LinearModel.to_control needs python-control: pip install "
                               "control (or use LinearModel.to_scipy())") from None
-        return control.ss(self.A, self.B, self.C, self.D, states=list(self.state_names),
-                          inputs=list(self.input_names), outputs=list(self.output_names),
+        return control.ss(self.A, self.B, self.C, self.D,
+                          states=control_names(self.state_names),
+                          inputs=control_names(self.input_names),
+                          outputs=control_names(self.output_names),
                           name="flexlink_linear_model")
-
-    def bode(self, path=None, omega=None, **kw):
-        """A Bode plot (`flexlink.viz.bode.bode_plot`) of every input-output pair; written to
-        path (png, pdf, svg) if given. Returns the matplotlib figure."""
-        from ..viz.bode import bode_plot
-        return bode_plot(self, omega=omega, path=path, **kw)
 
     def to_dataset(self):
         """The model as an xarray Dataset (module doc)."""
@@ -152,6 +151,17 @@ class LinearModel:
         path = Path(path)
         self.to_dataset().to_netcdf(path)
         return path
+
+
+def control_names(names) -> list[str]:
+    """The signal names python-control accepts for flexlink names: '.' → '_' (a name that
+    then repeats gets '_2', '_3', ... appended)."""
+    out, seen = [], {}
+    for n in names:
+        c = str(n).replace(".", "_")
+        seen[c] = seen.get(c, 0) + 1
+        out.append(c if seen[c] == 1 else f"{c}_{seen[c]}")
+    return out
 
 
 def read_linear_model(path) -> LinearModel:
