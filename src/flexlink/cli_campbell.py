@@ -77,7 +77,7 @@ def run_campbell_command(console, model_file: Path, *, speeds: str | None = None
     try:
         model = mech.compile(formulation=form)
         kw = dict(drive=drive or (a.drive if a else None),
-                  n_modes=n_modes or (a.n_modes if a else 6), engine_orders=order_list)
+                  n_modes=n_modes if n_modes is not None else (a.n_modes if a else 6), engine_orders=order_list)
         probs = campbell_problems(model, kw["drive"], values, kw["n_modes"], order_list)
         if probs:
             raise ModelError(probs)

@@ -146,3 +146,20 @@ def test_check_gives_one_error_naming_the_key_and_the_fix(tmp_path, case):
     text = " ".join(r.output.split())             # rich wraps long lines
     for w in words:
         assert w in text, (w, r.output)
+
+
+def test_campbell_command_names_bad_options(tmp_path):
+    p = _file(tmp_path)
+    for args, words in ((["--speeds", "0:40:1"], "--speeds '0:40:1': give START:STOP:COUNT"),
+                        (["--speeds", "0,x"], "--speeds '0,x': give START:STOP:COUNT"),
+                        (["--orders", "1,a"], "--orders '1,a': give numbers separated by"),
+                        (["--rpm"], "--rpm gives the unit of --speeds"),
+                        (["--drive", "hbu"], "drive: 'hbu' does not exist (did you mean 'hub'?)"),
+                        (["-n", "0"], "n_modes: must be a whole number ≥ 1, got 0")):
+        r = runner.invoke(app, ["campbell", str(p), *args])
+        assert r.exit_code == 2, (args, r.output)
+        assert words in " ".join(r.output.split()), (args, r.output)
+    bare = tmp_path / "bare.toml"                  # no campbell analysis: --speeds is needed
+    bare.write_text(MODEL[:MODEL.index("[[analysis]]")])
+    r = runner.invoke(app, ["campbell", str(bare)])
+    assert r.exit_code == 2 and "no [[analysis]] type = \"campbell\" and no --speeds" in r.output

@@ -40,9 +40,11 @@ _SPEED_LIST = TypeAdapter(list[float])
 def _one_form(value, handler):
     """Validate speeds as the one form it is written in (a list, or a table {start, stop,
     count}), so a mistake gives one error about that form, not one per form."""
+    if isinstance(value, SpeedRangeS):
+        return value
     if isinstance(value, dict):
         return SpeedRangeS.model_validate(value)
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
         return _SPEED_LIST.validate_python(list(value))
     raise ValueError(f"must be a list of speeds, e.g. [0.0, 100.0, 200.0], or a table "
                      f"{{start = 0.0, stop = 100.0, count = 21}}, got {value!r}")
