@@ -241,6 +241,9 @@ def test_bad_input_is_one_clear_error_each(tmp_path):
         assert len(err.value.problems) == 1
         for w in words:
             assert w in str(err.value), (w, str(err.value))
+    with pytest.raises(fl.ModelError) as err:     # the compiled model has no load names
+        fl.linearize(model, **ok)
+    assert "pass mechanism=the Mechanism" in str(err.value)
     # a rigid four-bar whose crank is driven: 2 free coordinates, 2 loop constraints
     rigid = four_bar()
     with pytest.raises(fl.ModelError) as err:

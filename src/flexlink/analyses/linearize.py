@@ -191,7 +191,15 @@ def linearize(model, *, t: float = 0.0, about="equilibrium", inputs=(), outputs=
         raise ModelError([Problem("linearize", "inputs and outputs are lists of names",
                                   "write inputs=['tip_load.y'], outputs=['beam_tip_transverse']")])
     release_programs_if_needed()
-    ins = resolve_inputs(model, inputs, mechanism)
+    try:
+        ins = resolve_inputs(model, inputs, mechanism)
+    except ModelError as exc:
+        if mechanism is None and model.top.loads.point_body:   # the spec names point loads
+            raise ModelError([Problem(p.item, p.message, p.fix + "; a point load's input "
+                                      "needs its name: pass mechanism=the Mechanism, or "
+                                      "linearize(mechanism)") if "." in p.item else p
+                              for p in exc.problems]) from None
+        raise
     outs = resolve_outputs(model, outputs)
     if model.top.n_free <= model.top.n_constraints:      # before the state's solve (cheap)
         raise _no_independent(model.top.n_constraints, model.top.n_free, "linearize")
