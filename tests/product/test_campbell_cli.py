@@ -99,6 +99,14 @@ BAD = {
         [(DRIVE + "\n", "")],
         ["drive: joint 'hub' has no drive (it moves freely)",
          "fix: give joint 'hub' drive = {law = \"constant_speed\""]),
+    "two constant-speed drives, none named": (
+        [("elements = 3 },\n]", "elements = 3 },\n    { name = \"arm\", length = 0.5, "
+          "EA = 1e7, EI = 100.0, mass_per_length = 1.0, elements = 1 },\n]"),
+         ("[[analysis]]", '[[joint]]\nname = "elbow"\ntype = "revolute"\nparent = "beam"\n'
+          'parent_at = "tip"\nchild = "arm"\n'
+          'drive = {law = "constant_speed", speed = 2.0}\n\n[[analysis]]')],
+        ["drive: the model has 2 constant-speed drives (hub, elbow)",
+         "fix: name the joint whose speed the diagram varies: drive = 'JOINT'"]),
     "unknown drive joint": (
         [('type = "campbell"\n', 'type = "campbell"\ndrive = "hbu"\n')],
         ["drive: 'hbu' does not exist (did you mean 'hub'?)", "fix: rename it to 'hub'"]),

@@ -3,8 +3,8 @@
 rotating_cantilever_frequencies.toml at every gamma to its tolerance_relative (16 elements, as
 the file says); MAC tracking follows a flap curve through its crossing with a chord curve
 (against the same table, rescaled); the speed is a parameter (equal to a model compiled at
-that speed); the engine-order crossings equal a root found on `modes` directly; bad settings
-give one error each."""
+that speed); the engine-order crossings equal a root found on `modes` directly. (Bad
+settings, one error each: tests/product/test_campbell_cli.py.)"""
 import numpy as np
 import pytest
 import scipy.optimize
