@@ -159,16 +159,46 @@ def steps_per_period(period: float, dt: float) -> int:
 def _period_of(model: Model, period) -> float:
     if period is None:
         try:
-            return drive_period(model, "period")
+            period = drive_period(model, "period")
         except ModelError as exc:
             msg = exc.problems[0].message if getattr(exc, "problems", None) else str(exc)
             raise _problem("period", f"a periodic orbit {msg}",
                            "drive a joint at constant speed or harmonically, or give the "
                            "period of the forcing: period = … s") from None
-    if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+    elif not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
         raise _problem("period", f"period must be a finite number > 0, got {period!r}",
                        "give the period in s")
+    _check_drives(model, float(period))
     return float(period)
+
+
+def _check_drives(model: Model, T: float) -> None:
+    """`ModelError` naming each drive that does not repeat over T [s]: constant_speed on a
+    revolute joint repeats after 2π/|speed|, harmonic after 2π/frequency; every other law
+    (spin_up, smooth_step, constant_speed on a prismatic joint, trajectories) does not."""
+    from ..drives import ConstantSpeed, Harmonic
+
+    problems = []
+    for c, d in zip(model.top.prescribed, model.p.drives):
+        n = {k: float(v) for k, v in d.numbers.items()}
+        joint = next((jt for jt in model.top.joints if c in jt.coords), None)
+        name = f"{getattr(joint, 'name', '?')}.drive"
+        if d.law is ConstantSpeed and joint is not None and joint.type == "revolute":
+            turns = T * abs(n["speed"]) / (2 * math.pi)
+        elif d.law is Harmonic:
+            turns = T * n["frequency"] / (2 * math.pi)
+        else:
+            problems.append(Problem(name, f"is a {d.law.__name__} drive, not periodic: the "
+                                    "mechanism has no periodic steady state",
+                                    "drive it at constant speed (revolute joint) or "
+                                    "harmonically, or run a transient (flexlink.simulate)"))
+            continue
+        if abs(turns - round(turns)) > 1e-9 * max(1.0, turns):
+            problems.append(Problem(name, f"does not repeat over the period T = {T:.9g} s "
+                                    f"({turns:.6g} of its own periods)", "give a period that "
+                                    "is a whole number of every drive's period"))
+    if problems:
+        raise ModelError(problems)
 
 
 def _reduction(model: Model, q) -> Reduction:
@@ -205,7 +235,7 @@ def _relative(r, x_scale, n):
                float(np.max(np.abs(r[n:]), initial=0.0)) / x_scale[1])
 
 
-def _not_converged(what, residuals, integ, dt, guess, max_iter, **kw):
+def _not_converged(what, residuals, integ, dt, guess, max_iter, tol):
     rem = [Remedy("add damping to the elastic links (rayleigh_beta: a few % of critical on "
                   "the first mode) or numerical damping (lower rho_inf, now "
                   f"{integ.rho_inf:g})", "analysis.rho_inf"),
@@ -215,13 +245,19 @@ def _not_converged(what, residuals, integ, dt, guess, max_iter, **kw):
         rem[-1] = Remedy("run more transient periods first (raise guess_periods)",
                          "analysis.guess_periods")
     rem += [Remedy(f"reduce dt (now {dt:g} s)", "analysis.dt"),
-            Remedy(f"allow more iterations (max_iter, now {max_iter})", "analysis.max_iter"),
+            Remedy(f"allow more Newton iterations (orbit_iterations in the model file, "
+                   f"max_iter in Python; now {max_iter})", "analysis.orbit_iterations"),
             Remedy("check for a resonance: a drive harmonic near an elastic frequency, or "
                    "a parametric resonance (an unstable orbit, |multiplier| > 1, is found but "
                    "harder to reach), or change the drive speed")]
+    if len(residuals) > 3 and max(residuals[-3:]) < 1e-6:     # stalled: the steps' noise
+        rem.insert(0, Remedy(f"the residual stalls at the time steps' own Newton tolerance: "
+                             f"tighten the integrator (atol = {integ.atol:g}, rtol = "
+                             f"{integ.rtol:g}; modified = false) or loosen tol (now "
+                             f"{tol:g})", "analysis.tol"))
     hist = ", ".join(f"{r:.2e}" for r in residuals)
     return SimulationError(f"{what} (relative ‖P(x) − x‖ per iteration: {hist})",
-                           remedies=rem, **kw)
+                           remedies=rem)
 
 
 def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
@@ -319,7 +355,7 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
             break
         if iterations >= max_iter or not math.isfinite(residuals[-1]):
             raise _not_converged(f"the periodic orbit did not converge in {iterations} Newton "
-                                 f"iterations", residuals, integ, dt, guess, max_iter)
+                                 f"iterations", residuals, integ, dt, guess, max_iter, tol=tol)
         dx = np.linalg.solve(jac - np.eye(jac.shape[0]), -r)
         x = x + dx
         offsets = off_end
