@@ -112,7 +112,6 @@ def test_model_round_trips_through_its_file_and_to_scipy_and_control(beam, tmp_p
     assert (tmp_path / "bode.png").stat().st_size > 10_000
 
 
-@pytest.mark.slow
 def test_tip_receptance_is_euler_bernoulli_below_the_third_mode(beam):
     _, _, lm = beam
     wn = np.asarray(RESONANCES) ** 2 * SCALE
