@@ -134,8 +134,9 @@ def resolve_inputs(model: Model, names, mechanism=None, where: str = "input") ->
     free_joints = [n for n, jt in joints.items() if len(jt.coords) == 1
                    and jt.coords[0] in top.free]
     comps = ", ".join(_XYZ[:top.dim] + (("moment",) if top.dim == 2 else ("mx", "my", "mz")))
-    known = (free_joints + list(jloads) + [f"{p}.{_XYZ[0]}" for p in pl_index] + list(acts)
-             + list(refs))
+    pl_comps = _XYZ[:top.dim] + (("moment",) if top.dim == 2 else ("mx", "my", "mz"))
+    known = (free_joints + list(jloads) + [f"{p}.{c}" for p in pl_index for c in pl_comps]
+             + list(acts) + list(refs))
     out, problems = [], []
     for name in names:
         name = str(name)
