@@ -386,13 +386,16 @@ def main():  # pragma: no cover
     app()
 
 
-# the picture commands, registered on `app` by their module
-from .cli_pictures import animate, export, html  # noqa: E402
-from . import cli_campbell  # noqa: E402,F401  (flexlink campbell)
-from . import cli_linearize  # noqa: E402,F401  (flexlink linearize)
-from . import cli_periodic  # noqa: E402,F401  (flexlink periodic, flexlink stability)
-
 __all__ = ["animate", "app", "export", "html", "main"]
 
 if __name__ == "__main__":  # pragma: no cover
-    main()
+    # `python -m flexlink.cli` runs this file as __main__; the commands are registered on the
+    # package's own flexlink.cli (its command modules import it), so run that module's app
+    from flexlink.cli import main as _main
+    _main()
+else:
+    # the picture and study commands, registered on `app` by their modules
+    from .cli_pictures import animate, export, html  # noqa: E402,F401
+    from . import cli_campbell  # noqa: E402,F401  (flexlink campbell)
+    from . import cli_linearize  # noqa: E402,F401  (flexlink linearize)
+    from . import cli_periodic  # noqa: E402,F401  (flexlink periodic, flexlink stability)

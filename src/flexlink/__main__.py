@@ -1,0 +1,4 @@
+"""`python -m flexlink`: the `flexlink` command line."""
+from .cli import main
+
+main()
