@@ -2,8 +2,10 @@
 
 One parameter: the largest Floquet |μ| against it (log scale), the line |μ| = 1, the
 unstable ranges shaded and, dashed, the largest multiplier's |μ| over the integrator's own
-amplification (what |μ| would be without numerical damping). Two parameters: log10 of the
-largest |μ| as a colour map over the grid with the |μ| = 1 contour, unstable points marked.
+amplification (what |μ| would be without numerical damping). Two parameters with at most
+`LINES` values of the second: one such curve per value, its unstable ranges marked under it.
+More: log10 of the largest |μ| as a colour map over the grid with the |μ| = 1 contour,
+unstable points marked. Points without an orbit are crosses at |μ| = 1.
 """
 from __future__ import annotations
 
@@ -11,11 +13,38 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_stability_chart"]
+__all__ = ["plot_stability_chart", "LINES"]
+
+#: a second parameter with at most this many values is drawn as one curve per value
+LINES = 5
 
 
 def _label(path: str, unit: str) -> str:
     return f"{path} [{unit}]" if unit else path
+
+
+def _curves(ax, chart, x):
+    """One curve of the largest |μ| per value of the second parameter, its unstable ranges
+    as a bar of its colour at the foot of the axes, its failed points as crosses."""
+    step = np.diff(x).mean() if x.size > 1 else 0.0
+    vals = np.asarray(chart.values[1])
+    for j, v in enumerate(vals):
+        c = f"C{j}"
+        y = np.asarray(chart.largest, dtype=float)[:, j]
+        ax.semilogy(x, y, "o-", ms=2.5, lw=1.1, color=c,
+                    label=f"{chart.parameters[1]} = {v:g} {chart.units[1]}".rstrip())
+        for lo, hi in chart.unstable_ranges((j,)):      # a bar at the foot of the axes
+            ax.plot([lo - step / 2, hi + step / 2], [0.03 + 0.035 * j] * 2, color=c, lw=5,
+                    solid_capstyle="butt", transform=ax.get_xaxis_transform())
+        failed = ~np.isfinite(y)
+        if failed.any():
+            ax.plot(x[failed], np.ones(failed.sum()), "x", color=c, ms=5)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_xlabel(_label(chart.parameters[0], chart.units[0]))
+    ax.set_ylabel("largest Floquet multiplier |μ|")
+    ax.plot([], [], "kx", label="no orbit (shooting failed)")
+    ax.plot([], [], color="0.4", lw=5, label="unstable ranges (bars at the foot)")
+    ax.legend(loc="best", fontsize=8)
 
 
 def plot_stability_chart(chart, path=None, *, title: str | None = None):
@@ -47,6 +76,8 @@ def plot_stability_chart(chart, path=None, *, title: str | None = None):
         ax.set_xlabel(_label(chart.parameters[0], chart.units[0]))
         ax.set_ylabel("largest Floquet multiplier |μ|")
         ax.legend(loc="best", fontsize=8)
+    elif np.asarray(chart.values[1]).size <= LINES:
+        _curves(ax, chart, x)
     else:
         yv = np.asarray(chart.values[1])
         z = np.log10(np.asarray(chart.largest, dtype=float)).T
