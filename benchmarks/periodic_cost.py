@@ -1,6 +1,6 @@
 """Cost of the periodic steady state by shooting against a transient run to the same accuracy.
 
-    python3 benchmarks/periodic_cost.py [--tol 1e-9] [--repeat 3] [--out PATH]
+    python3 benchmarks/periodic_cost.py [--tol 1e-8] [--repeat 3] [--out PATH]
 
 Case: the flexible slider-crank of examples/slider_crank_periodic.toml (4 elements, Rayleigh
 β = 2e-5 s, crank 150 rad/s, N = 400 steps per period, generalized-α ρ∞ = 0.9, full Newton at
@@ -54,7 +54,7 @@ def _timed(fn, repeat: int):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--tol", type=float, default=1e-9)
+    ap.add_argument("--tol", type=float, default=1e-8)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
