@@ -109,10 +109,11 @@ def test_periodic_writes_the_orbit_with_its_multipliers(periodic_run):
     alg = np.asarray(ds["floquet_algorithmic"].values)
     assert np.all((alg > 0) & (alg <= 1.0 + 1e-12))
     assert ds.attrs["converged"] == 1 and ds.attrs["shooting_period_runs"] >= 1
-    # the orbit is periodic: the state at the end of the period is that at its start
-    q = np.asarray(ds["q"].values) if "q" in ds else None
-    if q is not None:
-        np.testing.assert_allclose(q[-1] - q[0], 0.0, atol=1e-5 * np.max(np.abs(q)))
+    # the orbit is periodic: the state at the end of the period is that at its start (the
+    # joint angles modulo a turn: the crank turns once per period)
+    q = np.asarray(ds["q"].values)
+    gap = np.angle(np.exp(1j * (q[-1] - q[0])))
+    np.testing.assert_allclose(gap, 0.0, atol=1e-6)
     for words in ("Newton:", "largest |μ|", "stable", "rho_inf = 0.9", f"{STEPS} steps per "
                   "period", "cost against a transient", "results:"):
         assert words in text, (words, text)
