@@ -24,7 +24,7 @@ tol = 1e-12 is never met; 1e-9 is met at the third iteration.
    a step's Newton iteration diverges): every free coordinate (the rod's elastic coordinates,
    the crank-pin angle, the slider position), the difference over the period normalized by
    that coordinate's own peak |value| over the period (the crank-pin angle's difference taken
-   modulo 2π: it loses one turn per period), to 1e-8 (measured 2.3e-10). The speeds, the same
+   modulo 2π: it loses one turn per period), to 1e-8 (measured 2.6e-10). The speeds, the same
    way, reach only 1.6e-8 (strict xfail): the transient's own distance from the orbit at the
    period ends stays between 1e-9 and 7e-9 after 24 periods instead of decaying as ρ^k.
 2. The monodromy (forward sensitivities through the period run) equals central differences of
