@@ -28,9 +28,11 @@ tol = 1e-12 is never met; 1e-9 is met at the third iteration.
    way, reach only 1.6e-8 (strict xfail): the transient's own distance from the orbit at the
    period ends stays between 1e-9 and 7e-9 after 24 periods instead of decaying as ρ^k.
 2. The monodromy (forward sensitivities through the period run) equals central differences of
-   the same period map (same template and integrator offsets; the step 1e-4 of each
-   coordinate's scale, max |q_I| or max |q̇_I| over the period) to 1e-6 of max |entry|, both
-   for the matrix itself and for the one scaled to those coordinate scales.
+   the same period map (same template and integrator offsets; the five-point central stencil
+   with the step h = 1e-3 of each coordinate's scale, max |q_I| or max |q̇_I| over the period)
+   to 1e-6 of max |entry|, both for the matrix itself and for the one scaled to those
+   coordinate scales. (The two-point stencil gets 9.0e-7 at h = 1e-4, its best: 2.4e-5 at
+   h = 1e-3 from truncation, and the map's speed floor, about 2e-10, over 2h below.)
 Compile of the period map with its tangents takes minutes on 2 cores: slow.
 """
 from __future__ import annotations
@@ -134,11 +136,13 @@ def test_monodromy_equals_central_differences(case):
     p0, phi = period_map(orbit.x)
     np.testing.assert_allclose(phi, orbit.monodromy, rtol=0, atol=1e-12 * np.abs(phi).max())
     fd = np.empty_like(phi)
-    for j in range(2 * n):
-        h = 1e-4 * scale[j]
+    for j in range(2 * n):        # the five-point central stencil: truncation O(h⁴)
+        h = 1e-3 * scale[j]
         e = np.zeros(2 * n)
         e[j] = h
-        fd[:, j] = (period_map(orbit.x + e)[0] - period_map(orbit.x - e)[0]) / (2 * h)
+        d1 = period_map(orbit.x + e)[0] - period_map(orbit.x - e)[0]
+        d2 = period_map(orbit.x + 2 * e)[0] - period_map(orbit.x - 2 * e)[0]
+        fd[:, j] = (8 * d1 - d2) / (12 * h)
     raw = np.max(np.abs(fd - phi)) / np.max(np.abs(phi))
     scaled_phi = phi * scale[None, :] / scale[:, None]
     scaled_fd = fd * scale[None, :] / scale[:, None]
