@@ -131,6 +131,10 @@ def run_stability_command(console, model_file, params, *, analysis=None,
     if chart.failures:
         console.print(f"  {len(chart.failures)} point(s) gave no orbit (NaN in the file)",
                       style="yellow", markup=False)
+        for idx, msg in list(chart.failures.items())[:5]:
+            vals = ", ".join(f"{p} = {v[i]:.6g}" for p, v, i in zip(chart.parameters,
+                                                                   chart.values, idx))
+            console.print(f"    {vals}: {msg.splitlines()[0][:160]}", markup=False)
     out = Path(output) if output is not None else Path(f"{path.stem}_stability.nc")
     ds = chart.to_dataset()
     ds.attrs["model_file"] = str(path)

@@ -5,6 +5,7 @@ plot. The model is the flexible slider-crank of examples/slider_crank_periodic.t
 rod as one element and 40 steps per crank period (a small, fast model; the docs' chart is
 computed by docs/make_figures.py, not here)."""
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,9 @@ def _model(tmp_path, name="crank.toml", *, drive=None, analysis_extra="", dt=DT)
     assert f"dt = {dt!r}" in text and "elements = 1" in text
     if drive is not None:
         text = text.replace('drive = {law = "constant_speed", speed = 150.0}', drive)
-    text = text.replace("floquet = true", "floquet = true\ntol = 1e-7\n" + analysis_extra)
+    text = re.sub(r"(?m)^tol = .*$", "tol = 1e-7", text)
+    assert "tol = 1e-7" in text
+    text = text.replace("floquet = true", "floquet = true\n" + analysis_extra)
     p = tmp_path / name
     p.write_text(text)
     return p
