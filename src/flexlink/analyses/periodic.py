@@ -251,10 +251,11 @@ def _not_converged(what, residuals, integ, dt, guess, max_iter, tol):
                    "a parametric resonance (an unstable orbit, |multiplier| > 1, is found but "
                    "harder to reach), or change the drive speed")]
     if len(residuals) > 3 and max(residuals[-3:]) < 1e-6:     # stalled: the steps' noise
-        rem.insert(0, Remedy(f"the residual stalls at the time steps' own Newton tolerance: "
-                             f"tighten the integrator (atol = {integ.atol:g}, rtol = "
-                             f"{integ.rtol:g}; modified = false) or loosen tol (now "
-                             f"{tol:g})", "analysis.tol"))
+        rem.insert(0, Remedy(f"the residual stalls, at the time steps' own Newton tolerance "
+                             f"or the period map's round-off (about 1e-10 of the speeds): "
+                             f"loosen tol (now {tol:g}) or tighten the integrator (atol = "
+                             f"{integ.atol:g}, rtol = {integ.rtol:g}; modified = false)",
+                             "analysis.tol"))
     hist = ", ".join(f"{r:.2e}" for r in residuals)
     return SimulationError(f"{what} (relative ‖P(x) − x‖ per iteration: {hist})",
                            remedies=rem)
