@@ -324,7 +324,8 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
     residuals, iterations, runs = [], 0, 0
     while True:
         x_end, jac, off_end, out, code, gap = map_and_monodromy(
-            model, integ, jnp.asarray(x), template, offsets, float(t0), float(dt), n_steps,
+            model, integ, jnp.asarray(x), template, offsets, jnp.asarray(float(t0)),
+            jnp.asarray(float(dt)), n_steps,
             save_every, red)
         runs += 1
         if int(code) != OK:
@@ -386,7 +387,8 @@ def discrete_monodromy(orbit: PeriodicOrbit):
     ρ∞ = 1). One more compile and a run with 4 n_free tangents."""
     jac, code = discrete_monodromy_at(
         orbit.model, orbit.integrator, jnp.asarray(orbit.x), jnp.asarray(orbit.template),
-        Offsets(*(jnp.asarray(v) for v in orbit.offsets)), orbit.t0, orbit.dt,
+        Offsets(*(jnp.asarray(v) for v in orbit.offsets)), jnp.asarray(float(orbit.t0)),
+        jnp.asarray(float(orbit.dt)),
         orbit.steps_per_period, Reduction(orbit.coordinates, orbit.dependent))
     if int(code) != OK:
         raise SimulationError("a time step of the period run did not converge",
