@@ -57,7 +57,7 @@ from .periods import drive_period
 __all__ = ["PeriodicOrbit", "periodic_orbit", "discrete_monodromy", "GUESSES"]
 
 #: the first guesses of the shooting
-GUESSES = ("quasi_static", "transient")
+GUESSES = ("quasi_static", "transient", "given")
 
 
 @dataclass(frozen=True)
@@ -219,6 +219,8 @@ def _first_guess(model, integ, guess, guess_periods, t0, period, dt, q0, qd0):
     """(q, q̇) (n_full,) of the first guess at t0 (module doc)."""
     from .running_state import quasi_static
 
+    if guess == "given":                       # q_guess, q̇_guess themselves (continuation)
+        return np.asarray(q0), np.asarray(qd0)
     st = quasi_static(model, t0, q0, qd0)
     if guess == "quasi_static":
         return np.asarray(st.q), np.asarray(st.qd)
@@ -274,8 +276,9 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
         dt: time step [s]; T/dt must be a whole number N (the steps per period).
         integrator: `GeneralizedAlpha` settings (default as `simulate`: ρ∞ = 0.9).
         t0: the phase [s] where the orbit starts (its state x is that at t0).
-        guess: "quasi_static" (the running state at t0) or "transient" (the end of
-            `guess_periods` periods of a run started quasi-static).
+        guess: "quasi_static" (the running state at t0), "transient" (the end of
+            `guess_periods` periods of a run started quasi-static) or "given" (q_guess,
+            qd_guess themselves, assembled: e.g. a neighbouring orbit's start, continuation).
         tol: the convergence test on ‖P(x) − x‖ relative to the orbit's size (module doc).
         max_iter: Newton iterations at most.
         q_guess, qd_guess: (n_full,) start of the loops' assembly and of the quasi-static
@@ -299,7 +302,7 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
     n_steps = steps_per_period(T, dt)
     if guess not in GUESSES:
         raise _problem("guess", f"guess must be one of {GUESSES}, got {guess!r}",
-                       'write guess = "quasi_static" or "transient"')
+                       'write guess = "quasi_static" or "transient" ("given" from Python)')
     if guess == "transient" and not (isinstance(guess_periods, int) and guess_periods >= 1):
         raise _problem("guess_periods", f'guess = "transient" needs guess_periods ≥ 1, got '
                        f"{guess_periods!r}", "give the transient periods run before the "

@@ -144,12 +144,23 @@ def _grid(mech, parameters: Mapping[str, Sequence[float]]):
     return values
 
 
+def _neighbour_start(idx: tuple, orbits: dict):
+    """The start (q, q̇) of the converged orbit next to grid point idx (the previous value of
+    the first parameter, else of the last), or None."""
+    for axis in (0, len(idx) - 1):
+        if idx[axis] > 0:
+            prev = idx[:axis] + (idx[axis] - 1,) + idx[axis + 1:]
+            if prev in orbits:
+                return orbits[prev]
+    return None
+
+
 def stability_chart(mechanism, parameters: Mapping[str, Sequence[float]], *,
                     steps_per_period: int | None = None, dt: float | None = None,
                     period: float | None = None, integrator=None,
                     formulation: str = "coupled", floquet_tol: float = 1e-6,
                     orbit: Callable | None = None, progress: Callable | None = None,
-                    **orbit_options) -> StabilityChart:
+                    continuation: bool = True, **orbit_options) -> StabilityChart:
     """Periodic orbit + Floquet over a grid of one or two parameters (module doc).
 
     mechanism: a `Mechanism`; parameters: {path: values} (one or two); steps_per_period N
@@ -159,7 +170,12 @@ def stability_chart(mechanism, parameters: Mapping[str, Sequence[float]], *,
     function (default `flexlink.analyses.periodic.periodic_orbit`), called as
     orbit(model, period=T, dt=dt, integrator=..., **orbit_options) (e.g. tol,
     guess, guess_periods of `periodic_orbit`); progress(k, total,
-    values, FloquetResult | None): called after each point. Returns a `StabilityChart`."""
+    values, FloquetResult | None): called after each point. continuation: start each point's
+    shooting from the orbit of its converged neighbour on the grid (the previous value of the
+    first parameter, else of the last), and from the file's guess only where that fails:
+    Newton then follows the orbit into unstable ranges (|μ| > 1) and through forced
+    resonances a quasi-static guess does not reach (natural-parameter continuation; a fold,
+    multiplier +1, still ends the branch). Returns a `StabilityChart`."""
     import time
 
     from ..integrators.generalized_alpha import GeneralizedAlpha
@@ -186,7 +202,7 @@ def stability_chart(mechanism, parameters: Mapping[str, Sequence[float]], *,
     iterations, periods = np.zeros(shape, dtype=int), np.full(shape, np.nan)
     steps = np.zeros(shape, dtype=int)
     verdict = np.full(shape, "failed", dtype=object)
-    failures, results = {}, {}
+    failures, results, orbits = {}, {}, {}
     t_start = time.perf_counter()
     for k, idx in enumerate(itertools.product(*(range(n) for n in shape))):
         point = {p: values[j][i] for j, (p, i) in enumerate(zip(paths, idx))}
@@ -197,7 +213,20 @@ def stability_chart(mechanism, parameters: Mapping[str, Sequence[float]], *,
             model = with_parameters(mechanism, point).compile(formulation)
             T = float(period) if period is not None else drive_period(model, "stability_chart")
             h = T / int(steps_per_period) if dt is None else float(dt)
-            orb = orbit(model, period=T, dt=h, integrator=integ, **orbit_options)
+            orb = None
+            start = _neighbour_start(idx, orbits) if continuation else None
+            if start is not None:
+                try:
+                    orb = orbit(model, period=T, dt=h, integrator=integ,
+                                **{**orbit_options, "guess": "given", "q_guess": start[0],
+                                   "qd_guess": start[1]})
+                except SimulationError:
+                    orb = None
+            if orb is None:
+                orb = orbit(model, period=T, dt=h, integrator=integ, **orbit_options)
+            sol = getattr(orb, "solution", None)
+            if sol is not None:
+                orbits[idx] = (np.asarray(sol.q[0]), np.asarray(sol.qd[0]))
             res = floquet(orb, tol=floquet_tol)
             largest[idx], verdict[idx] = res.largest, res.verdict
             physical[idx] = res.physical_modulus[0] if res.physical_modulus.size else np.nan
