@@ -147,94 +147,48 @@ def make(work: Path, reuse: bool) -> int:
     return 0
 
 
-def slider_crank_stability(speeds=None, second=None, *, elements: int = 3, steps: int = 200,
+def slider_crank_stability(speeds=None, betas=None, *, elements: int = 3, steps: int = 200,
                            path: Path | None = None, log=print):
     """The stability chart of examples/slider_crank_periodic.toml over the crank speed ω
-    [rad/s] (default 100 … 850 in steps of 5) and a second parameter `second` = (path,
-    values) of the rod, "rod.rayleigh_beta" [s] or "rod.diameter" [m] (default
-    rayleigh_beta 0, 2e-6 and the file's 2e-5 s), drawn to
-    docs/figures/slider_crank_stability.png (docs/floquet.md). Returns the `StabilityChart`.
-
-    Each point is computed at the file's speed ω0 = 150 rad/s and step dt = T0/`steps` with
-    the rod's E scaled by (ω0/ω)² and its rayleigh_beta by ω/ω0: with no gravity the equations
-    in the time τ = (ω/ω0) t are those of the mechanism at ω (every stiffness ∝ E, the
-    damping βK), so the multipliers of the discrete orbit (N = `steps` per period) are the
-    same (docs/floquet.md: checked against the direct run). All points then share one step
-    program: a sweep of the drive speed itself changes dt, which the shooting compiles
-    anew for each point. `elements`: the rod's mesh. Call it as
-    ``python3 -c "import docs.make_figures as m; m.slider_crank_stability()"``."""
-    import itertools
-    import math
-    import time
-
+    [rad/s] (default 100 … 900 in steps of 5) and the rod's rayleigh_beta [s] (default 2e-6
+    and the file's 2e-5 s), the rod meshed with `elements`, `steps` per crank period, drawn
+    to docs/figures/slider_crank_stability.png (docs/floquet.md). `fl.stability_chart` with
+    continuation (each point's shooting starts from the neighbouring speed's orbit); one
+    compile for every point (dt is an argument of the period map, not a constant of it).
+    Call it as ``python3 -c "import docs.make_figures as m; m.slider_crank_stability()"``.
+    Returns the `StabilityChart`."""
     import numpy as np
 
     import flexlink as fl
-    from flexlink.analyses.stability_chart import StabilityChart
     from flexlink.io.model_file import load_model
-    from flexlink.parameters import _resolve, with_parameters
+    from flexlink.parameters import with_parameters
     from flexlink.viz.stability_plot import plot_stability_chart
 
-    speeds = np.arange(100.0, 851.0, 5.0) if speeds is None else np.asarray(speeds, float)
-    path2, ds = ("rod.rayleigh_beta", [0.0, 2e-6, 2e-5]) if second is None else second
-    ds = np.atleast_1d(np.asarray(ds, float))
+    speeds = np.arange(100.0, 901.0, 5.0) if speeds is None else np.asarray(speeds, float)
+    betas = [2e-6, 2e-5] if betas is None else list(betas)
     mech, analyses = load_model(ROOT / "examples" / "slider_crank_periodic.toml")
     a = next(a for a in analyses.values() if a.type == "periodic")
-    w0, E0, beta0, d0 = (float(_resolve(mech, p)[1]) for p in
-                         ("crank_joint.drive.speed", "rod.E", "rod.rayleigh_beta",
-                          "rod.diameter"))
-    T0 = 2 * math.pi / w0
-    integ = a.integrator()
-    shape = (speeds.size, ds.size)
-    largest, physical = np.full(shape, np.nan), np.full(shape, np.nan)
-    verdict = np.full(shape, "failed", dtype=object)
-    iters = np.zeros(shape, dtype=int)
-    failures, results = {}, {}
-    started = time.perf_counter()
-    for i, j in itertools.product(range(shape[0]), range(shape[1])):
-        w, s = speeds[i], speeds[i] / w0
-        values = {"rod.elements": elements, "rod.E": E0 / s ** 2,
-                  "rod.rayleigh_beta": beta0 * s}
-        values[path2] = ds[j] * s if path2 == "rod.rayleigh_beta" else ds[j]
-        m = with_parameters(mech, values).compile(a.formulation)
-        try:
-            orb = fl.periodic_orbit(m, dt=T0 / steps, integrator=integ, tol=1e-9)
-            res = fl.floquet(orb, tol=a.floquet_tol)
-        except fl.SimulationError as exc:
-            failures[(i, j)] = str(exc)
-            log(f"{w:7.1f} rad/s, {path2} = {ds[j]:g}: no orbit ({str(exc)[:60]})")
-            continue
-        largest[i, j], physical[i, j] = res.largest, res.physical_modulus[0]
-        verdict[i, j], iters[i, j], results[(i, j)] = res.verdict, orb.iterations, res
-        log(f"{w:7.1f} rad/s, {path2} = {ds[j]:g}: max |mu| = {res.largest:.6f} "
-            f"({res.verdict}), {orb.iterations} Newton [{time.perf_counter() - started:.0f} s]")
-    names, values, units = ("crank_joint.drive.speed", path2), (speeds, ds), \
-        ("rad/s", "s" if path2 == "rod.rayleigh_beta" else "m")
-    if ds.size > 1:
-        sq = slice(None)
-    else:
-        names, values, units, sq = names[:1], values[:1], units[:1], 0
-        largest, physical, verdict, iters = (x[:, 0] for x in (largest, physical, verdict,
-                                                                 iters))
-        failures = {k[:1]: v for k, v in failures.items()}
-        results = {k[:1]: v for k, v in results.items()}
-    period = np.broadcast_to((2 * math.pi / speeds)[:, None], shape)[:, sq]
-    chart = StabilityChart(names, values, units, largest, physical, verdict.astype(str), iters,
-                           np.array(period), np.full(np.shape(largest), steps),
-                           float(integ.rho_inf), failures, results,
-                           time.perf_counter() - started)
+    mech = with_parameters(mech, {"rod.elements": elements})
+
+    def progress(k, total, point, res):
+        log(f"{k + 1}/{total} {point}: " + ("no orbit" if res is None else
+                                             f"max |mu| = {res.largest:.6f} ({res.verdict})"))
+
+    chart = fl.stability_chart(mech, {"crank_joint.drive.speed": speeds,
+                                      "rod.rayleigh_beta": betas},
+                               steps_per_period=steps, integrator=a.integrator(), tol=1e-9,
+                               floquet_tol=a.floquet_tol, progress=progress)
     out = FIGURES / "slider_crank_stability.png" if path is None else Path(path)
     fig = plot_stability_chart(chart, out, title=f"flexible slider-crank: rod {elements} "
-                               f"elements, d = {d0 * 1e3:g} mm, rho_inf = {integ.rho_inf:g}, "
-                               f"{steps} steps per "
-                               "period")
+                               f"elements, d = 6 mm, rho_inf = {a.rho_inf:g}, {steps} steps "
+                               "per period")
     import matplotlib.pyplot as plt
     plt.close(fig)
     shrink(out)
-    rows = [()] if len(names) == 1 else [(j,) for j in range(ds.size)]
-    for r in rows:
-        log(f"unstable {r}: {chart.unstable_ranges(r)}")
-    log(f"wrote {out} ({chart.wall:.0f} s, {len(failures)} points without an orbit)")
+    for j, b in enumerate(betas):
+        log(f"rayleigh_beta = {b:g} s: unstable {chart.unstable_ranges((j,))}, "
+            f"{int(np.sum(np.isnan(chart.largest[:, j])))} speeds without an orbit")
+    log(f"wrote {out} ({chart.wall:.0f} s)")
     return chart
 
 
