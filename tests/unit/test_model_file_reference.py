@@ -63,7 +63,7 @@ def test_docs_page_is_what_the_generator_writes():
 
 def test_every_table_with_keys_has_an_example_in_the_assembled_file():
     # the spatial joint types' examples make a second (spatial) file
-    text = ex.assembled_example() + sp.assembled_spatial_example()
+    text = ex.assembled_example() + sp.assembled_spatial_example() + _study_examples()
     for t in ref.tables():
         if ref.entries_of(t) and t.prefix not in ("drive", "analysis"):
             assert t.example, t.title
@@ -92,6 +92,22 @@ def test_assembled_example_passes_flexlink_check(tmp_path):
         "JointLoad", "PointLoad", "SpringDamper", "Actuator", "Bushing"}
     assert [a.type for a in analyses.values()] == ["transient", "static", "modes",
                                                    "sensitivity"]
+
+
+def _study_examples() -> str:
+    from flexlink.io.studies import STUDIES
+    return "\n" + "\n".join(s.example for s in STUDIES.values() if s.example)
+
+
+def test_study_analysis_examples_pass_flexlink_check_in_the_assembled_example(tmp_path):
+    # the registered studies (campbell, linearize, periodic) need a steadily driven crank,
+    # so they are checked on the assembled example apart from the drive-law variants
+    p = tmp_path / "reference_example_studies.toml"
+    p.write_text(ex.assembled_example() + _study_examples())
+    r = runner.invoke(app, ["check", str(p)])
+    assert r.exit_code == 0, r.output
+    _, analyses = load_model(p)
+    assert [a.type for a in analyses.values()][4:] == ["campbell", "linearize", "periodic"]
 
 
 @pytest.mark.parametrize("law", sorted(ex.DRIVES))

@@ -183,7 +183,7 @@ def test_stalled_residual_names_the_step_tolerances(monkeypatch):
         fl.periodic_orbit(model, dt=T / 400, max_iter=6)
     assert exc.value.remedies[0].key == "analysis.tol"
     assert "stalls, at the time steps' own Newton tolerance" in str(exc.value)
-    assert "loosen tol (now 1e-10)" in str(exc.value)
+    assert "loosen tol (now 1e-09)" in str(exc.value)
     assert "atol = 1e-10, rtol = 1e-08" in str(exc.value)
 
 

@@ -265,7 +265,7 @@ def _not_converged(what, residuals, integ, dt, guess, max_iter, tol):
 
 def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
                    integrator: GeneralizedAlpha | None = None, t0: float = 0.0,
-                   guess: str = "quasi_static", guess_periods: int = 0, tol: float = 1e-10,
+                   guess: str = "quasi_static", guess_periods: int = 0, tol: float = 1e-9,
                    max_iter: int = 20, q_guess=None, qd_guess=None,
                    save_every: int = 1, progress=None) -> PeriodicOrbit:
     """The periodic steady state of a periodically driven model by shooting (module doc).
@@ -312,7 +312,7 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
                        f"got {save_every!r}", "give a divisor of N, e.g. save_every = 1")
     if not (isinstance(max_iter, int) and max_iter >= 1) or not tol > 0:
         raise _problem("max_iter/tol", f"need max_iter ≥ 1 and tol > 0, got {max_iter!r}, "
-                       f"{tol!r}", "e.g. max_iter = 20, tol = 1e-10")
+                       f"{tol!r}", "e.g. max_iter = 20, tol = 1e-9")
     q0 = model.p.q0 if q_guess is None else jnp.asarray(q_guess, dtype=float)
     qd0 = model.p.qd0 if qd_guess is None else jnp.asarray(qd_guess, dtype=float)
     model, q0, qd0 = start_model(model, t0, q0, qd0, assemble=True, allow_redundant=False)

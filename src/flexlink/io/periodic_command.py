@@ -53,7 +53,7 @@ class _PeriodicBase(_AnalysisS):
         "from it (for orbits far from quasi-static, e.g. near a resonance)")
     guess_periods: Annotated[int, Field(ge=0, le=1000)] = key(
         0, unit="-", doc="periods of transient run for guess = \"transient\"")
-    tol: Annotated[float, Field(gt=0, lt=1)] = key(1e-10, unit="-", doc="the shooting's "
+    tol: Annotated[float, Field(gt=0, lt=1)] = key(1e-9, unit="-", doc="the shooting's "
                                                    "convergence test: ‖x(T) − x(0)‖ relative "
                                                    "to the orbit's size")
     orbit_iterations: Annotated[int, Field(ge=1, le=200)] = key(

@@ -67,6 +67,6 @@ def study_check(tag: str):
     """The check function of a registered study, or None."""
     ref = STUDIES[tag].check
     return None if ref is None else _load(ref)
-register(Study("campbell", "io.campbell_command:CampbellS", "io.campbell_command:run", "io.campbell_command:check", '[[analysis]]\ntype = "campbell"\ndrive = "hub"\nspeeds = {start = 0.0, stop = 3000.0, count = 31}\nspeed_unit = "rpm"\nengine_orders = [1, 2, 3]\n'))
-register(Study("linearize", "io.linearize_command:LinearizeS", "io.linearize_command:run", "io.linearize_command:check", '[[analysis]]\ntype = "linearize"\ninputs = ["tip_load.y"]\noutputs = ["beam_tip_transverse", "beam@tip.y"]\nbode_frequencies = [10.0, 10000.0]\n'))
+register(Study("campbell", "io.campbell_command:CampbellS", "io.campbell_command:run", "io.campbell_command:check", '[[analysis]]\ntype = "campbell"\ndrive = "crank_joint"\nspeeds = {start = 0.0, stop = 3000.0, count = 31}\nspeed_unit = "rpm"\nengine_orders = [1, 2, 3]\n'))
+register(Study("linearize", "io.linearize_command:LinearizeS", "io.linearize_command:run", "io.linearize_command:check", '[[analysis]]\ntype = "linearize"\ninputs = ["slider_force.x", "rod@mid.y"]\noutputs = ["rod_tip_transverse", "rod@mid.y"]\nbode_frequencies = [10.0, 10000.0]\n'))
 register(Study("periodic", "io.periodic_command:PeriodicS", "io.periodic_command:run", "io.periodic_command:check", '[[analysis]]\ntype = "periodic"\ndt = 2.0943951023931956e-4\nrho_inf = 0.9\nfloquet = true\n'))
