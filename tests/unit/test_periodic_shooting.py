@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import flexlink as fl
@@ -197,3 +198,24 @@ def test_real_orbit_that_does_not_converge_in_one_iteration():
     assert "analysis.orbit_iterations" in {r.key for r in exc.value.remedies}
     orbit = fl.periodic_orbit(model, dt=2 * math.pi / 20.0 / 100, tol=1e-8)
     assert orbit.converged and orbit.iterations > 1
+
+
+@pytest.mark.slow   # the period map's compile: about a minute on 2 shared cores
+def test_rigid_pendulum_on_a_driven_pivot_hangs_at_rest():
+    # a rigid open chain (no elastic coordinate: the quasi-static guess has nothing to
+    # solve), whose orbit is at rest: the hanging pendulum under a vertically moving pivot.
+    # The guess is the orbit; its speeds are measured against the orbit's size per period,
+    # not their own round-off, so the shooting converges at once, and the multipliers are
+    # those of the undamped pendulum (|mu| = 1 up to the integrator's damping)
+    m = fl.Mechanism("pivot", gravity=(0.0, -9.81))
+    m.add(fl.RigidBody(name="pivot", mass=1.0, inertia=1.0))
+    m.add(fl.RigidBody(name="bob", mass=1.0, inertia=0.0, com=(1.0, 0.0)))
+    m.add(fl.PrismaticJoint(name="lift", parent="ground", child="pivot", axis_angle=np.pi / 2,
+                            drive=fl.Harmonic(amplitude=0.1, frequency=12.0, phase=np.pi / 2)))
+    m.add(fl.RevoluteJoint(name="pin", parent="pivot", child="bob", angle=-np.pi / 2))
+    period = 2 * np.pi / 12.0
+    orbit = fl.periodic_orbit(m.compile(), dt=period / 100, tol=1e-9)
+    assert orbit.converged and orbit.iterations == 0
+    np.testing.assert_allclose(np.asarray(orbit.solution.q)[:, 1], -np.pi / 2, atol=1e-12)
+    res = fl.floquet(orbit)
+    assert abs(res.largest - 1.0) < 1e-3 and res.verdict in ("marginal", "stable")

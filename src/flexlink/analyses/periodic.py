@@ -12,7 +12,8 @@ the integrator, and Newton solves P(x) − x = 0,
 
 with Φ from the run's own forward sensitivities (`jax.jacfwd` through the run, exact to the
 step's Newton tolerance; not finite differences). Converged when ‖P(x) − x‖ is within `tol`
-of the orbit's size: max |Δq_I| / max_t |q_I| and max |Δq̇_I| / max_t |q̇_I| both ≤ tol.
+of the orbit's size: max |Δq_I| / max_t |q_I| and max |Δq̇_I| / max(max_t |q̇_I|,
+max_t |q_I| / T) both ≤ tol (the floor: an orbit at rest is not measured by round-off speeds).
 
 The orbit is that of the discrete solution, the same as the last period of a long transient
 run with the same integrator and dt: the start state carries the integrator's own offsets from
@@ -348,8 +349,10 @@ def periodic_orbit(model: Model, *, period: float | None = None, dt: float,
                                   f"{float(gap):.2e})", iterations=iterations,
                                   remedies=[Remedy('start from guess = "transient"',
                                                    "analysis.guess")])
-        scale = (max(float(np.max(np.abs(q[:, ind]))), 1e-300),
-                 max(float(np.max(np.abs(qd[:, ind]))), 1e-300))
+        q_scale = max(float(np.max(np.abs(q[:, ind]))), 1e-300)
+        # speeds at least the orbit's size per period: an orbit at rest (a pendulum hanging
+        # on a moving pivot) is not measured by its round-off speeds
+        scale = (q_scale, max(float(np.max(np.abs(qd[:, ind]))), q_scale / T))
         r = x_end - x
         residuals.append(_relative(r, scale, n))
         change = float(max(np.max(np.abs(np.asarray(a) - np.asarray(b)), initial=0.0)

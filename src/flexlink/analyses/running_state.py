@@ -194,7 +194,8 @@ def _solve(model: Model, q0, qd0, lam0, t, unknowns: tuple, dependent: tuple, he
     qd = qd.at[sel].set(xd[:n])
     qdd = path_accelerations(model, q, qd, t, dependent)
     return (q, qd, qdd, x[n:], res.iterations, res.code, jnp.linalg.norm(F(x, t)),
-            jnp.max(jnp.abs(sweep(0, xd) - xd)) / (1e-9 * jnp.max(jnp.abs(xd)) + 1e-12))
+            jnp.max(jnp.abs(sweep(0, xd) - xd), initial=0.0)
+            / (1e-9 * jnp.max(jnp.abs(xd), initial=0.0) + 1e-12))
 
 
 def quasi_static(model: Model, t: float = 0.0, q_guess=None, qd_guess=None, *,
