@@ -101,6 +101,7 @@ def _omega(a):
     return 2 * math.sqrt(G / (L * abs(a)))
 
 
+@pytest.mark.slow   # band scans with Brent refinement: in .ci/run's slow pass
 @pytest.mark.parametrize("eps", [0.1, 0.2])
 def test_hanging_first_band(mono, eps):
     """First unstable band (Ω ≈ 2ω0) bounded by a_1(q) and b_1(q), each within 0.1 %."""
@@ -112,6 +113,7 @@ def test_hanging_first_band(mono, eps):
         assert abs(om / ref - 1) < 1e-3, (om, ref)
 
 
+@pytest.mark.slow   # band scans with Brent refinement: in .ci/run's slow pass
 @pytest.mark.parametrize("eps", [0.1, 0.2])
 def test_hanging_second_band(mono, eps):
     """Second unstable band (Ω ≈ ω0), bounded by a_2(q) and b_2(q), each within 0.1 %; at
@@ -129,6 +131,7 @@ def test_hanging_second_band(mono, eps):
         assert mid.verdict == "unstable" and mid.largest > 1.0
 
 
+@pytest.mark.slow   # band scans with Brent refinement: in .ci/run's slow pass
 @pytest.mark.parametrize("eps", [0.1, 0.2])
 def test_inverted_kapitza(mono, eps):
     """The inverted pendulum is stable above Ω_K = 2√(g/(L|a_0(q)|)), within 0.1 %."""
