@@ -22,7 +22,8 @@ from ..model.reduced_links import (_attachments, base_family, full_layout, full_
                                    is_reduced)
 from ..model.reduced_plan import full_matrices, reduce_link
 from ..reduction.craig_bampton import craig_bampton, free_interface
-from ..reduction.guidance import modes_for_frequency, participation, planar_rigid_directions
+from ..reduction.guidance import (modes_for_frequency, participation, planar_rigid_directions,
+                                  spatial_rigid_directions)
 from ..reduction.settings import Reduction
 
 
@@ -77,7 +78,9 @@ def suggest_reduction(mech, link: str, load_frequency_hz, *, factor: float = 2.0
     f = np.asarray(basis.frequencies_hz)
     f_load = float(np.max(np.asarray(load_frequency_hz, dtype=float)))
     n = max(minimum, modes_for_frequency(f, f_load, factor))
-    dirs = planar_rigid_directions(x, rotation_dof=fam.dofs_per_node == 3)
+    dirs = (spatial_rigid_directions(x, rotation_dofs=fam.dofs_per_node == 6)
+            if x.shape[1] == 3 else planar_rigid_directions(x, rotation_dof=fam.dofs_per_node
+                                                            == 3))
     if len(dirs) < K.shape[0]:          # a rigid connection's θ: the rotation's direction
         extra = np.zeros((K.shape[0] - len(dirs), dirs.shape[1]))
         extra[:, -1] = 1.0

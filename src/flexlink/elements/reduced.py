@@ -1,6 +1,7 @@
 """A reduced elastic link: its elastic displacement u = Φ q over a few shapes (Craig–Bampton
 constraint and fixed-interface modes, free-interface modes, modal derivatives), one "element" per
-link whose forces cost O(m²…m⁴) in the basis size m and nothing per mesh node. Families
+link whose forces cost O(m²…m⁴) in the basis size m and nothing per mesh node (in space the
+same with the spatial invariants of `flexlink.elements.reduced3d`). Families
 ``reduced_<base>_<nb>_<nm>`` are made per base family and basis shape (`reduced_family`).
 
 Coordinates (the element's nodal vector, node after node with the base family's dofs_per_node
@@ -36,6 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import reduced3d
 from .family import FAMILIES, LinkFamily, formulated_forces, register_family
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -115,6 +117,8 @@ class ReducedFamily(LinkFamily):
         self.dof_long_names = b.dof_long_names
         self.rotation_dof = b.rotation_dof
         self.dim = b.dim
+        if b.dim == 3:          # the spatial invariants (`flexlink.elements.reduced3d`)
+            self.Data = reduced3d.ReducedData3D
         d = b.dofs_per_node
         self.n_modal_nodes = -(-n_shapes // d)
         self.nodes_per_element = 1 + n_boundary + self.n_modal_nodes
@@ -136,8 +140,9 @@ class ReducedFamily(LinkFamily):
         raise TypeError("reduced link data are made by flexlink.model.reduced_plan")
 
     def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
+        inertia = reduced3d.inertia_forces if self.dim == 3 else inertia_forces
         f_tw, f_q = formulated_forces(
-            lambda a, b, c: inertia_forces(data, R, tw, twr, a, b, c, gravity),
+            lambda a, b, c: inertia(data, R, tw, twr, a, b, c, gravity),
             lambda a, b, geo: elastic_forces(data, a, b, geometric=geo),
             self._q(u), self._q(ud), self._q(udd), formulation)
         return f_tw, self._pad(f_q)
@@ -148,6 +153,8 @@ class ReducedFamily(LinkFamily):
     def kinetic_energy(self, data, R, tw, u, ud):
         J = jnp.asarray(_J)
         q, qd = self._q(u), self._q(ud)
+        if self.dim == 3:
+            return reduced3d.kinetic_energy(data, R, tw, q, qd)
         v, w = tw[:2], tw[2]
         c = data.Sbar + data.S @ q
         vl = R.T @ v
@@ -157,6 +164,8 @@ class ReducedFamily(LinkFamily):
 
     def gravity_potential(self, data, R, p, u, gravity):
         q = self._q(u)
+        if self.dim == 3:
+            return reduced3d.gravity_potential(data, R, p, q, gravity)
         return -(data.mass * p + R @ (data.Sbar + data.S @ q)) @ gravity
 
     def node_frame(self, x, u_node):
@@ -167,7 +176,7 @@ class ReducedFamily(LinkFamily):
 
     def centerline(self, data, u, xi):
         """The chord from the origin towards the first interface node (drawing only)."""
-        return jnp.zeros(2) + 0.0 * xi
+        return jnp.zeros(self.dim) + 0.0 * xi
 
 
 def reduced_family(base: str, n_boundary: int, n_shapes: int) -> ReducedFamily:

@@ -193,8 +193,13 @@ def _summary_field(console, name, ds, t) -> None:
     """The peak nodal displacement and von Mises stress of a meshed link, or the peak shape
     amplitudes of a reduced one."""
     u = ds.get(f"{name}_mesh_displacement")
+    parts = [ds.get(f"{name}_{w}displacement_{a}") for w in ("mesh_", "") for a in "xyz"]
+    if u is None and (all(p is not None for p in parts[:3]) or
+                      all(p is not None for p in parts[3:])):     # a solid link (space)
+        xyz = parts[:3] if parts[0] is not None else [p[:, 1:] for p in parts[3:]]
+        u = np.stack([p.values for p in xyz], -1)
     if u is not None:
-        mag = np.hypot(u.values[..., 0], u.values[..., 1])
+        mag = np.linalg.norm(np.asarray(u)[..., :3], axis=-1)
         k, node = np.unravel_index(int(np.argmax(mag)), mag.shape)
         console.print(f"  {name} peak |displacement|: {mag[k, node]:.5e} m at mesh node "
                       f"{node}, t = {t[k]:.4g} s", markup=False)

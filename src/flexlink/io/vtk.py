@@ -126,7 +126,8 @@ def _frames3d(ds, idx):
     idx = np.asarray(idx, dtype=int)
     sc = scene3d(ds, idx)
     v = {str(n): b for b, n in enumerate(ds["body"].values)}
-    solid = [n for n in v if f"{n}_mesh_cells" in ds and f"{n}_z" in ds]
+    solid = [n for n in v if f"{n}_mesh_cells" in ds
+             and (f"{n}_z" in ds or f"{n}_mesh_displacement_z" in ds)]
     vel = np.stack([ds[f"{sh.name}_velocity"].values[idx] if f"{sh.name}_velocity" in ds
                     else np.zeros((idx.size, 3)) for sh in sc.shapes], 1) if sc.shapes else None
     w = np.stack([ds[f"{sh.name}_angular_velocity"].values[idx]
@@ -188,10 +189,15 @@ def _solid_link(ds, name, i, n0):
     elastic displacement in ground (n, 3), point fields {name: (n,)} of the nodal stresses
     [Pa] (link frame) and its cell block (meshio type, connectivity offset by n0)."""
     from ..results.solid_fields import SOLID_MESHIO_TYPES
-    xyz = np.stack([ds[f"{name}_{a}"].values[i, 1:] for a in "xyz"], -1)
-    u = np.stack([ds[f"{name}_displacement_{a}"].values[i, 1:] for a in "xyz"], -1)
     b = int(np.flatnonzero(ds["body"].values == name)[0])
     R = ds["body_rotation"].values[i, b]
+    if f"{name}_mesh_displacement_x" in ds:      # reduced: the field recovered on the mesh
+        u = np.stack([ds[f"{name}_mesh_displacement_{a}"].values[i] for a in "xyz"], -1)
+        x0 = np.stack([ds[f"{name}_mesh_{a}0"].values for a in "xyz"], -1)
+        xyz = ds["body_position"].values[i, b] + (x0 + u) @ R.T
+    else:
+        xyz = np.stack([ds[f"{name}_{a}"].values[i, 1:] for a in "xyz"], -1)
+        u = np.stack([ds[f"{name}_displacement_{a}"].values[i, 1:] for a in "xyz"], -1)
     fields = {k: ds[f"{name}_nodal_{k}"].values[i]
               for k in ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_yz", "sigma_zx",
                         "sigma_xy", "von_mises") if f"{name}_nodal_{k}" in ds}

@@ -31,7 +31,7 @@ def base_family(link, dim: int) -> str:
 
 
 def full_layout(link, dim: int):
-    """(x_nodes (n, 2) [m], conn (n_e, k), fixed DOF slots) of the full (unreduced) link."""
+    """(x_nodes (n, dim) [m], conn (n_e, k), fixed DOF slots) of the full (unreduced) link."""
     from .pack import node_positions
     fam = FAMILIES[base_family(link, dim)]
     if is_meshed(link):
@@ -39,7 +39,9 @@ def full_layout(link, dim: int):
         n, conn, _ = meshed_layout(link)
         pts = np.asarray(link.link_mesh().points, dtype=float)
         virtual = [g.point for g in connections(link)]      # their reference points P
-        return (np.concatenate([np.zeros((1, 2)), pts, np.reshape(virtual, (-1, 2))]), conn,
+        dim_m = pts.shape[1]
+        return (np.concatenate([np.zeros((1, dim_m)), pts, np.reshape(virtual, (-1, dim_m))]),
+                conn,
                 meshed_fixed_dofs(link, fam.dofs_per_node))
     n_el = link.elements if isinstance(link.elements, int) and link.elements >= 1 else 1
     xi, conn = fam.mesh(n_el)
@@ -88,9 +90,8 @@ class ReducedTop:
 
 def reduced_top(mech, link, dim: int) -> ReducedTop:
     """The `ReducedTop` of a reduced link of `mech` (ModelError where it cannot be reduced)."""
-    if dim != 2:
-        raise ModelError([Problem(link.name, "reduced links are planar so far",
-                                  "remove reduction = {...} in a spatial model")])
+    if dim == 3:
+        _spatial_refusals(link)
     problems: list[Problem] = []
     nodes = set()
     for it, at, side in _attachments(mech, link.name):
@@ -110,6 +111,18 @@ def reduced_top(mech, link, dim: int) -> ReducedTop:
     rfam = reduced_family(fam.name, len(nodes), m - len(nodes) * fam.dofs_per_node)
     x, _, _ = full_layout(link, dim)
     return ReducedTop(rfam.name, (0, *sorted(nodes)), rfam.nodes_per_element, len(x))
+
+
+def _spatial_refusals(link):
+    """ModelError for what a spatial reduced link does not have yet: connections over node
+    sets and imported matrices (both planar)."""
+    what = ("connections over node sets" if getattr(link, "connections", None) else
+            "an imported body (mass_matrix, stiffness_matrix)"
+            if getattr(link, "mass_matrix", None) is not None else None)
+    if what:
+        raise ModelError([Problem(link.name, f"{what} on a reduced link are planar so far",
+                                  "attach at mesh nodes (a node set of one node or node K) "
+                                  "and let flexlink form the matrices from the mesh")])
 
 
 @lru_cache(maxsize=16)
@@ -141,7 +154,8 @@ def reduced_data(link, base: str, boundary: tuple, dim: int):
 
 
 def reduced_positions(link, top: ReducedTop, dim: int):
-    """Link-frame positions (n_nodes, 2) of a reduced link's local nodes (modal nodes at 0)."""
+    """Link-frame positions (n_nodes, dim) of a reduced link's local nodes (modal nodes at
+    0)."""
     x, _, _ = full_layout(link, dim)
     out = np.zeros((top.n_nodes, x.shape[1]))
     out[:len(top.nodes)] = x[list(top.nodes)]

@@ -17,6 +17,8 @@ import scipy.sparse.linalg as spla
 
 from ..elements.family import FAMILIES
 from ..elements.reduced import ReducedData, _J
+from ..elements.reduced3d import ReducedData3D
+from ..elements.reduced3d import invariants as invariants_3d
 from ..errors import ModelError, Problem
 from ..reduction.craig_bampton import craig_bampton, free_interface
 from ..reduction.fe_import import given_modes_basis, imported_matrices, invariants_from_mass
@@ -48,6 +50,9 @@ def full_matrices(fam, data, conn, n_nodes):
     edofs = _element_dofs(conn, d)
     N, _, W = _gauss_data(fam.constants(data))
     Me = np.einsum("eg,egai,egaj->eij", W, N, N)
+    rot = _rotary(fam.constants(data))
+    if rot is not None:                      # a spatial beam's section rotary inertia
+        Me = Me + np.einsum("egai,egab,egbj->eij", rot[0], rot[1], rot[0])
     zero = jnp.zeros(edofs.shape[1])
     Ke = np.asarray(jax.jit(jax.vmap(jax.hessian(
         lambda el, u: fam.strain_energy(el, u, "linear"), argnums=1), in_axes=(0, None)))(data,
@@ -117,10 +122,7 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     n = n_nodes * d
     K, M = _padded(K, n), _padded(M, n)             # virtual nodes (connections) have no mass
     fixed0 = np.array(sorted(fixed_dofs), dtype=int)
-    X = np.zeros((n, 3))                              # rigid fields x, y and the spin r
-    X[0::d, 0], X[1::d, 1] = 1.0, 1.0
-    X[0::d, 2], X[1::d, 2] = x_nodes[:, 0], x_nodes[:, 1]
-    loads = {"acceleration": M @ X[:, :2], "spin": M @ X[:, 2:]}
+    loads = {k: M @ v for k, v in _rigid_fields(x_nodes, n, d).items()}
     # connections over node sets (RBE2/RBE3-like): the reduction runs on ũ, u = T ũ
     T, fixed, extra = _connection_space(link, x_nodes, n, d, boundary_nodes, fixed0)
     Kt, Mt = (T.T @ _padded(K, T.shape[0]) @ T).tocsr(), (T.T @ _padded(M, T.shape[0]) @ T)
@@ -182,6 +184,10 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
                           "flexlink forms the stiffening from the mesh", ReductionWarning,
                           stacklevel=2)
         Kr = Kf
+    elif fam.dim == 3:
+        N, Xg, W = _gauss_data(fam.constants(data))
+        inv = invariants_3d(N, Xg, W, phi[_element_dofs(conn, d)],
+                            *(_rotary(fam.constants(data)) or ()))
     else:
         inv = _invariants(fam, data, conn, phi, d)
     Dr = link.rayleigh_alpha * inv["Mff"] + link.rayleigh_beta * Kr
@@ -189,9 +195,35 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     omega = 2 * np.pi * np.asarray(basis.frequencies_hz)
     for j in range(basis.n_normal):
         Dr[len(bdofs) + j, len(bdofs) + j] += 2.0 * zeta[j] * omega[j]
-    out = ReducedData(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega,
+    out = (ReducedData3D if fam.dim == 3 else ReducedData)(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega,
                       **{k: np.asarray(v, dtype=float) for k, v in inv.items()})
     return jax.tree_util.tree_map(lambda a: np.asarray(a, dtype=float)[None], out)
+
+
+def _rigid_fields(x_nodes, n: int, d: int) -> dict:
+    """The link-frame fields whose inertia loads the basis must carry, over the nodal vector
+    (n, ·): 'acceleration' the uniform translations along each axis; 'spin' the linear
+    fields of a centrifugal load (ω × (ω × x) = (ωωᵀ − |ω|²) x): in the plane x itself, in
+    space the six symmetric fields x_b e_a + x_a e_b. Translation slots only (the first
+    `dim` of each node's d)."""
+    dim = x_nodes.shape[1]
+    acc = np.zeros((n, dim))
+    for a in range(dim):
+        acc[a::d, a] = 1.0
+    pairs = [None] if dim == 2 else [(a, b) for a in range(3) for b in range(a, 3)]
+    spin = np.zeros((n, len(pairs)))
+    for j, ab in enumerate(pairs):
+        for a, b in ([(0, 0), (1, 1)] if ab is None else {ab, ab[::-1]}):
+            spin[a::d, j] = x_nodes[:, b]
+    return {"acceleration": acc, "spin": spin}
+
+
+def _rotary(const):
+    """(Θ (n_e, g, 3, k), Jθ (n_e, g, 3, 3)) of a family whose sections carry rotary inertia
+    (`flexlink.elements.beam3d`'s Th and JW), else None."""
+    if hasattr(const, "Th") and hasattr(const, "JW"):
+        return np.asarray(const.Th), np.asarray(const.JW)
+    return None
 
 
 def _padded(A, n: int):

@@ -81,6 +81,26 @@ def planar_rigid_directions(xy, *, rotation_dof: bool = True, origin=(0.0, 0.0))
     return D
 
 
+def spatial_rigid_directions(xyz, *, rotation_dofs: bool = True) -> np.ndarray:
+    """Rigid-body displacement fields of a spatial link: columns the x, y, z translations and
+    the rotations about the x, y, z axes through the link frame's origin, for nodes at `xyz`
+    [m] (n_nodes, 3) whose DOFs are (u_x, u_y, u_z, θ_x, θ_y, θ_z) per node (rotation_dofs, a
+    beam) or (u_x, u_y, u_z) (solid nodes). A unit rotation about e_k moves a node by
+    e_k × x (and turns θ_k by 1). Returns (n_dofs, 6)."""
+    xyz = np.asarray(xyz, float).reshape(-1, 3)
+    per = 6 if rotation_dofs else 3
+    D = np.zeros((xyz.shape[0] * per, 6))
+    for k in range(3):
+        D[k::per, k] = 1.0
+        e = np.eye(3)[k]
+        rot = np.cross(e, xyz)
+        for a in range(3):
+            D[a::per, 3 + k] = rot[:, a]
+        if rotation_dofs:
+            D[3 + k::per, 3 + k] = 1.0
+    return D
+
+
 def _normal_modes(basis_or_phi, support, n):
     if isinstance(basis_or_phi, ReducedBasis):
         b = basis_or_phi

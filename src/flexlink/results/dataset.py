@@ -360,7 +360,7 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
     if stresses and top.links:
         dv.update(stress_variables(link_stresses(model, q, mechanism), t))
     if top.links and space:         # solid meshed links: their cells, stress fields
-        scoords, svars = solid_variables(model, q, t, stresses)
+        scoords, svars = solid_variables(model, q, t, stresses, mechanism)
         coords.update(scoords)
         dv.update(svars)
     if top.links and not space:     # meshed links: their mesh, fields and envelope

@@ -138,40 +138,44 @@ def nodal_average(kind: str, cells, n_nodes: int, gauss, E=None) -> np.ndarray:
         return out / np.where(cnt > 0, cnt, np.nan)[None, :, None]
 
 
-def reduced_meshed_links(model, mechanism) -> list:
-    """(LinkTop, MeshedLink) of the model's reduced meshed links (their mesh from the
-    mechanism; [] without one)."""
+def reduced_meshed_links(model, mechanism, dim: int = 2) -> list:
+    """(LinkTop, MeshedLink) of the model's reduced meshed links of dimension `dim` (2:
+    plane-stress meshes, 3: solid ones; their mesh from the mechanism; [] without one)."""
     from ..meshed_link import MeshedLink
     if mechanism is None:
         return []
     items = {lk.name: lk for lk in mechanism.of_type(MeshedLink)}
     return [(lt, items[lt.name]) for lt in model.top.links
             if getattr(lt, "meshed", False) and getattr(lt, "full_nodes", 0)
-            and lt.name in items]
+            and lt.name in items and model.top.families[lt.family].kernel.dim == dim]
 
 
 @stored("mesh_reduced_recovery", states=("q_hist",))
 def _recovered(model, q_hist, f: int, e: int, node0: int, n_nodes: int, data, conn,
                stresses: bool):
-    """Full nodal displacements (n_s, n_full_nodes, 2) u = Φ q of reduced element e of family
-    f, and (with `stresses`) the Cauchy stresses (n_s, n_e, g, 3) of the base elements
-    `data` (connectivity conn over the full link's local nodes)."""
+    """Full nodal displacements (n_s, n_full_nodes, d) u = Φ q of reduced element e of family
+    f (d the base family's DOFs per node), and (with `stresses`) the Cauchy stresses
+    (n_s, n_e, g, c) of the base elements `data` (connectivity conn over the full link's
+    local nodes; c = 3 plane stress, 6 solid)."""
     from ..elements.family import FAMILIES
     from ..elements.plane_stress import gauss_stresses
+    from ..elements.solid import SolidFamily, gauss_stresses as solid_stresses
     ft = model.top.families[f]
     fam, geo = ft.kernel, model.top.formulation != "linear"
     base = FAMILIES[fam.base]
+    fn = solid_stresses if isinstance(base, SolidFamily) else gauss_stresses
+    d = base.dofs_per_node
     phi = model.p.elements[f].Phi[e]
-    dofs = (2 * conn[:, :, None] + np.arange(2)[None, None, :]).reshape(conn.shape[0], -1)
+    dofs = (d * conn[:, :, None] + np.arange(d)[None, None, :]).reshape(conn.shape[0], -1)
 
     def at_q(q):
         u = nodal_vectors(model, q)[f][node0:node0 + n_nodes].reshape(-1)
         full = phi @ fam._q(u)
         if not stresses:
-            return full.reshape(-1, 2), jnp.zeros((0,))
-        sig = jax.vmap(lambda el, ue: gauss_stresses(base.constants(el), ue, geometric=geo))(
+            return full.reshape(-1, d), jnp.zeros((0,))
+        sig = jax.vmap(lambda el, ue: fn(base.constants(el), ue, geometric=geo))(
             data, full[dofs])
-        return full.reshape(-1, 2), sig
+        return full.reshape(-1, d), sig
 
     return jax.vmap(at_q)(q_hist)
 
