@@ -45,7 +45,7 @@ def test_reduced_solid_bar_on_a_spun_up_hub_follows_the_full_mesh():
     """12 × 2 × 2 hex8 (325 coordinates full): at the guidance's mode count (2, with the
     default modal derivatives and inertia-load shapes) the tip's in-plane (y) and sagging (z)
     displacements within 1 % of their peaks (measured 0.003 %, 0.44 %); without the
-    inertia-load shapes and derivatives the basis misses the gravity sag (measured 66 %)."""
+    inertia-load shapes and derivatives the basis misses the gravity sag (measured 69 %)."""
     mesh = box_mesh(L, 0.04, 0.04, 12, 2, 2, "hex8")
     full = _solid_turret(mesh)
     adv = suggest_reduction(full, "bar", 6.0 / (2 * np.pi))
