@@ -240,7 +240,7 @@ def _imported_values(link: MeshedLink, problems: list[Problem]) -> None:
 
 def _connection_values(link: MeshedLink, mesh, problems: list[Problem]) -> None:
     """Problems of a link's connections: sets the mesh has, of 2 or more nodes, apart from the
-    root and from each other, on a reduced plane link."""
+    root and from each other, on a reduced link."""
     seen = {int(k) for k in mesh.node_sets[link.root]}
     for name in sorted(dict(link.connections)):
         if name not in mesh.node_sets:
@@ -259,7 +259,7 @@ def _connection_values(link: MeshedLink, mesh, problems: list[Problem]) -> None:
                                     "with the root or another connection", "connect disjoint "
                                     "node sets (the root is clamped to the link frame)"))
         seen |= nodes
-    if link.connections and (link.reduction is None or mesh.points.shape[1] != 2):
+    if link.connections and link.reduction is None:
         problems.append(Problem(link.name, "connections over node sets are offered for "
-                                "reduced plane meshed links", "add reduction = {method = "
+                                "reduced meshed links", "add reduction = {method = "
                                 "\"craig_bampton\", modes = 4}, or attach at single nodes"))

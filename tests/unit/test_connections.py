@@ -167,7 +167,7 @@ def test_bad_connections_are_refused():
     assert "shares nodes with the root" in problems_of(fl.MeshedLink(
         **base, connections={"root": "rigid"}), at=(L, 0.0))
     full = dict(base, reduction=None)
-    assert "reduced plane meshed links" in problems_of(fl.MeshedLink(
+    assert "reduced meshed links" in problems_of(fl.MeshedLink(
         **full, connections={"tip": "averaging"}))
     text = problems_of(fl.MeshedLink(**base))
     assert "connections" in text and "5 nodes" in text

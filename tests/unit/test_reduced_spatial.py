@@ -119,8 +119,7 @@ def _tip(mesh):
 def test_a_reduced_solid_link_runs_in_a_spatial_model():
     """A hex8 bar welded to ground in space, reduced (Craig–Bampton with its tip load's node):
     its lowest frequencies about the loaded equilibrium equal the full mesh's to 1e-5, its tip
-    node's displacements and shape amplitudes are named coordinates, and a model with
-    connections over node sets is refused in space by name."""
+    node's displacements and shape amplitudes are named coordinates."""
     mesh = box_mesh(1.0, 0.04, 0.04, 8, 2, 2, "hex8")
 
     def model(**kw):
@@ -143,5 +142,18 @@ def test_a_reduced_solid_link_runs_in_a_spatial_model():
     with pytest.warns(ReductionWarning, match="misses"):     # no inertia load shapes either
         bare = model(reduction=Reduction(modes=16, derivatives=0, static_loads=())).compile()
     assert fl.modes(bare, n_modes=1).undamped_frequencies[0] > 1.001 * f_full[0]
-    with pytest.raises(fl.ModelError, match="connections over node sets on a reduced link"):
-        model(reduction=Reduction(modes=2), connections={"tip": "averaging"}).compile()
+
+
+def test_an_imported_body_is_refused_in_space(tmp_path):
+    import scipy.io
+    import scipy.sparse as sp
+    mesh = box_mesh(1.0, 0.04, 0.04, 2, 1, 1, "hex8")
+    for k in ("M", "K"):
+        scipy.io.mmwrite(tmp_path / f"{k}.mtx", sp.identity(3 * mesh.n_nodes, format="csr"))
+    m = fl.Mechanism("imported_solid", gravity=(0.0, 0.0, -9.81))
+    m.add(fl.MeshedLink(name="bar", mesh=mesh, mass_matrix=str(tmp_path / "M.mtx"),
+                        stiffness_matrix=str(tmp_path / "K.mtx"),
+                        reduction=Reduction(modes=2)),
+          fl.WeldJoint(name="root", parent="ground", child="bar"))
+    with pytest.raises(fl.ModelError, match="imported body .* is planar so far"):
+        m.compile()

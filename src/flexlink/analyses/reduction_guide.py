@@ -83,7 +83,10 @@ def suggest_reduction(mech, link: str, load_frequency_hz, *, factor: float = 2.0
                                                             == 3))
     if len(dirs) < K.shape[0]:          # a rigid connection's θ: the rotation's direction
         extra = np.zeros((K.shape[0] - len(dirs), dirs.shape[1]))
-        extra[:, -1] = 1.0
+        if x.shape[1] == 3:              # θ_x, θ_y, θ_z per connection
+            extra[np.arange(len(extra)), 3 + np.arange(len(extra)) % 3] = 1.0
+        else:
+            extra[:, -1] = 1.0
         dirs = np.vstack([dirs, extra])
     cum = participation(M, basis, dirs).cumulative
     text = (f"{link}: {len(nodes)} interface node(s); fixed-interface modes "

@@ -2,9 +2,9 @@
 or load that attaches at a node set of several nodes (a pin hole's rim) acts at a reference
 point P, the set's centroid, held by
 
-- ``"rigid"`` (RBE2-like): the set's nodes move rigidly with P, u_i = u_P + θ_P J (x_i − x_P)
-  (θ_P an extra coordinate of the reduced link, one of its shapes), linearized in θ_P: for
-  the linear strain model only (`connection_transform`);
+- ``"rigid"`` (RBE2-like): the set's nodes move rigidly with P, u_i = u_P + θ_P × (x_i − x_P)
+  (in the plane θ_P J (x_i − x_P); θ_P extra coordinates of the reduced link, among its
+  shapes), linearized in θ_P: for the linear strain model only (`connection_transform`);
 - ``"averaging"`` (RBE3-like): P moves with the mean of the set's nodes, u_P = Σ w_i u_i
   (equal weights w_i = 1/n), which leaves the set free to deform (the load spread over its
   nodes by the weights).
@@ -33,7 +33,7 @@ class Connection:
     name: str
     kind: str
     nodes: tuple[int, ...]
-    point: tuple[float, float]
+    point: tuple[float, ...]
     node: int
 
 
@@ -51,55 +51,66 @@ def connections(link) -> tuple[Connection, ...]:
             continue
         p = np.asarray(mesh.points, dtype=float)[nodes].mean(axis=0)
         out.append(Connection(name, str(table[name]), tuple(int(k) + 1 for k in nodes),
-                              (float(p[0]), float(p[1])), mesh.n_nodes + 1 + len(out)))
+                              tuple(float(v) for v in p), mesh.n_nodes + 1 + len(out)))
     return tuple(out)
 
 
 def connection_transform(x_nodes, n: int, groups, d: int = 2):
     """(T (n + r, n + r) sparse, dependent DOFs, extra DOFs): the constraint transform
-    u = T ũ of the connections `groups` over a link of n DOFs (d = 2 per node, node
-    positions x_nodes [m]). The extra DOFs n.. (one θ_P per rigid connection) are appended;
-    the dependent DOFs' columns are zero (they are removed from ũ: hold them as fixed).
+    u = T ũ of the connections `groups` over a link of n DOFs (d per node, the mesh's
+    dimension: 2 plane, 3 solid; node positions x_nodes (·, d) [m]). The extra DOFs n.. (the
+    rotation θ_P of each rigid connection: 1 in the plane, 3 in space) are appended; the
+    dependent DOFs' columns are zero (they are removed from ũ: hold them as fixed).
 
-    A rigid connection's rotation is linearized (u_i = u_P + θ J a_i, a_i = x_i − x_P): under
-    the Green–Lagrange strain it stretches the set by ½ θ² |a_i|², which stiffens the link
-    spuriously (measured: the slider-crank rod's deflection 30-50 % low at θ ≈ 0.1), and the
-    second-order correction −½ θ² a_i makes the strain energy a polynomial of degree 8 that a
-    reduced link's quartic tensors cannot carry. So rigid connections are for the linear
-    strain model (`flexlink.model.topology.check_values` refuses them otherwise)."""
-    if d != 2:
-        raise ValueError("connections over node sets are offered for plane meshes (2 DOFs "
-                         "per node)")
+    A rigid connection's rotation is linearized (u_i = u_P + θ × a_i, a_i = x_i − x_P; in the
+    plane θ J a_i): under the Green–Lagrange strain it stretches the set by ½ |θ × a_i|²,
+    which stiffens the link spuriously (measured: the slider-crank rod's deflection 30-50 %
+    low at θ ≈ 0.1), and the second-order correction makes the strain energy a polynomial of
+    degree 8 that a reduced link's quartic tensors cannot carry. So rigid connections are for
+    the linear strain model (`flexlink.model.topology.check_values` refuses them
+    otherwise)."""
     x = np.asarray(x_nodes, dtype=float)
-    r = sum(g.kind == "rigid" for g in groups)
+    if d not in (2, 3) or x.shape[1] != d:
+        raise ValueError("connections over node sets are offered for plane and solid meshes "
+                         "(2 or 3 DOFs per node, the translations)")
+    n_rot = 1 if d == 2 else 3
+    r = n_rot * sum(g.kind == "rigid" for g in groups)
     n_ext = n + r
     T = sp.lil_matrix((n_ext, n_ext))
     T.setdiag(1.0)
     dependent, extra = [], []
     k_extra = n
     for g in groups:
-        P = 2 * g.node + np.arange(2)
+        P = d * g.node + np.arange(d)
         if g.kind == "rigid":
-            th = k_extra
-            k_extra += 1
-            extra.append(th)
+            th = list(range(k_extra, k_extra + n_rot))
+            k_extra += n_rot
+            extra += th
             for i in g.nodes:
-                arm = x[i] - np.asarray(g.point)
-                for c, lever in ((0, -arm[1]), (1, arm[0])):        # J (x_i − x_P)
-                    row = 2 * i + c
+                lever = _levers(x[i] - np.asarray(g.point))     # ∂u_i/∂θ (d, n_rot)
+                for c in range(d):
+                    row = d * i + c
                     T[row, row] = 0.0
                     T[row, P[c]] = 1.0
-                    T[row, th] = lever
+                    for j in range(n_rot):
+                        T[row, th[j]] = lever[c, j]
                     dependent.append(row)
         else:
             nodes = list(g.nodes)
             w = 1.0 / len(nodes)
             j = nodes[0]                        # the node whose DOFs are eliminated
-            for c in range(2):
-                row = 2 * j + c
+            for c in range(d):
+                row = d * j + c
                 T[row, row] = 0.0
                 T[row, P[c]] = 1.0 / w
                 for i in nodes[1:]:
-                    T[row, 2 * i + c] = -1.0
+                    T[row, d * i + c] = -1.0
                 dependent.append(row)
     return T.tocsr(), np.array(sorted(dependent), dtype=int), np.array(extra, dtype=int)
+
+
+def _levers(a) -> np.ndarray:
+    """∂(θ × a)/∂θ = −â (3, 3) in space, J a (2, 1) in the plane, for the arm a [m]."""
+    if len(a) == 2:
+        return np.array([[-a[1]], [a[0]]])
+    return np.array([[0.0, a[2], -a[1]], [-a[2], 0.0, a[0]], [a[1], -a[0], 0.0]])

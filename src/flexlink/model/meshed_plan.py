@@ -74,7 +74,7 @@ def meshed_node(link: MeshedLink, at, problems: list[Problem], item: str, side: 
                                     f"{list(where)}", "give the point [x, y] in m"))
             return None
         for g in connections(link):
-            if np.hypot(*(np.asarray(where[:2]) - g.point)) <= 1e-6 * mesh.size:
+            if np.linalg.norm(np.asarray(where) - g.point) <= 1e-6 * mesh.size:
                 return g.node
     try:
         nodes = (nodes_at(mesh, where, item=item) if mesh.points.shape[1] == 2

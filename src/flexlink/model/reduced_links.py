@@ -114,15 +114,13 @@ def reduced_top(mech, link, dim: int) -> ReducedTop:
 
 
 def _spatial_refusals(link):
-    """ModelError for what a spatial reduced link does not have yet: connections over node
-    sets and imported matrices (both planar)."""
-    what = ("connections over node sets" if getattr(link, "connections", None) else
-            "an imported body (mass_matrix, stiffness_matrix)"
-            if getattr(link, "mass_matrix", None) is not None else None)
-    if what:
-        raise ModelError([Problem(link.name, f"{what} on a reduced link are planar so far",
-                                  "attach at mesh nodes (a node set of one node or node K) "
-                                  "and let flexlink form the matrices from the mesh")])
+    """ModelError for what a spatial reduced link does not have yet: imported matrices (read
+    with 2 DOFs per node, planar)."""
+    if getattr(link, "mass_matrix", None) is not None:
+        raise ModelError([Problem(link.name, "an imported body (mass_matrix, "
+                                  "stiffness_matrix) is planar so far",
+                                  "leave out the matrix files: flexlink forms the solid's "
+                                  "matrices from its mesh (E, nu, density)")])
 
 
 @lru_cache(maxsize=16)

@@ -245,7 +245,7 @@ def _connection_space(link, x_nodes, n: int, d: int, boundary_nodes, fixed):
     from .connections import connection_transform, connections
     groups = connections(link)
     used = [g for g in groups if g.node in set(boundary_nodes)]
-    idle = [2 * g.node + c for g in groups if g not in used for c in range(2)]
+    idle = [d * g.node + c for g in groups if g not in used for c in range(d)]
     if not used:
         return sp.identity(n, format="csr"), np.union1d(fixed, idle).astype(int), []
     T, dep, extra = connection_transform(x_nodes, n, used, d)
