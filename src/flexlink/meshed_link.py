@@ -58,7 +58,8 @@ class MeshedLink(ElasticLink):
     mass_matrix: str | None = key(None, unit="", type_text="string (a path)", doc="an "
                                   "imported body: the link's assembled mass matrix from an FE "
                                   "code (Matrix Market .mtx, Harwell–Boeing .rb/.rua, SciPy "
-                                  ".npz; 2 DOFs per node in the mesh file's node order); with "
+                                  ".npz; 2 DOFs per node for a plane mesh, 3 for a solid, in the "
+                                  "mesh file's node order); with "
                                   "stiffness_matrix and a reduction, replaces the elements "
                                   "(docs/reduction.md)")
     stiffness_matrix: str | None = key(None, unit="", type_text="string (a path)",
@@ -141,7 +142,7 @@ def meshed_link_values(link: MeshedLink, problems: list[Problem], dim: int = 2) 
     from .meshing.solid_mesh import SolidMesh
     from .errors import ModelError
     if link.imported():
-        _imported_values(link, problems)
+        _imported_values(link, problems, dim)
     for field, unit in () if link.imported() else (("E", "Pa"), ("density", "kg/m³")):
         v = getattr(link, field)
         if not isinstance(v, (int, float)) or not v > 0 or v != v or v == float("inf"):
@@ -208,8 +209,9 @@ def meshed_link_values(link: MeshedLink, problems: list[Problem], dim: int = 2) 
         _connection_values(link, mesh, problems)
 
 
-def _imported_values(link: MeshedLink, problems: list[Problem]) -> None:
-    """Problems of an imported body's keys: both matrices, a reduction, files present."""
+def _imported_values(link: MeshedLink, problems: list[Problem], dim: int = 2) -> None:
+    """Problems of an imported body's keys: both matrices, a reduction, files present, the
+    material for its stiffening all or none (E, nu and, plane, thickness)."""
     if link.mass_matrix is None or link.stiffness_matrix is None:
         problems.append(Problem(link.name, "an imported body needs both mass_matrix and "
                                 "stiffness_matrix", "give both matrix files"))
@@ -217,19 +219,22 @@ def _imported_values(link: MeshedLink, problems: list[Problem]) -> None:
         problems.append(Problem(link.name, "an imported body (mass_matrix, "
                                 "stiffness_matrix) is used as a reduced link only",
                                 "add reduction = {method = \"craig_bampton\", modes = 4}"))
-    given = [k for k in ("E", "nu", "thickness") if getattr(link, k) is not None]
-    if given and len(given) < 3:
+    keys = ("E", "nu", "thickness") if dim == 2 else ("E", "nu")
+    need = " and ".join([", ".join(keys[:-1]), keys[-1]])
+    given = [k for k in keys if getattr(link, k) is not None]
+    t_ok = dim == 3 or (isinstance(link.thickness, (int, float))
+                        and 0 < link.thickness < float("inf"))
+    if given and len(given) < len(keys):
         problems.append(Problem(link.name, f"an imported body with {', '.join(given)} needs "
-                                "all of E, nu and thickness (its geometric stiffening is "
-                                "formed from them and the mesh)", "give E, nu and thickness, "
-                                "or none of them (a linear-elastic body)"))
+                                f"all of {need} (its geometric stiffening is formed from them "
+                                "and the mesh)", f"give {need}, or none of them (a "
+                                "linear-elastic body)"))
     elif given and not (isinstance(link.E, (int, float)) and 0 < link.E < float("inf")
                         and isinstance(link.nu, (int, float)) and -1 < link.nu < 0.5
-                        and isinstance(link.thickness, (int, float))
-                        and 0 < link.thickness < float("inf")):
-        problems.append(Problem(link.name, f"E = {link.E!r}, nu = {link.nu!r}, thickness = "
-                                f"{link.thickness!r} are not a material", "give E > 0 [Pa], "
-                                "-1 < nu < 0.5 and thickness > 0 [m]"))
+                        and t_ok):
+        problems.append(Problem(link.name, f"{', '.join(f'{k} = {getattr(link, k)!r}' for k in keys)} "
+                                "are not a material", "give E > 0 [Pa], -1 < nu < 0.5"
+                                + (" and thickness > 0 [m]" if dim == 2 else "")))
     for k in ("mass_matrix", "stiffness_matrix", "modes"):
         v = getattr(link, k)
         if isinstance(v, str) and not Path(v).expanduser().is_file():

@@ -4,6 +4,8 @@ reproduce the full elements' inertia forces, kinetic energy and gravity potentia
 arbitrary state (rotated frame, any twist and rate, large elastic coordinates), for a spatial
 beam (whose sections carry rotary inertia) and a hex8 solid; and a reduced link's model
 compiles in space with its frequencies on the full link's."""
+import warnings
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -15,7 +17,8 @@ from flexlink.elements import reduced3d
 from flexlink.elements.family import FAMILIES
 from flexlink.meshing.box_mesh import box_mesh
 from flexlink.model.reduced_links import base_family, full_layout
-from flexlink.model.reduced_plan import ReductionWarning, _element_dofs, _gauss_data, _rotary
+from flexlink.model.reduced_plan import (ReductionWarning, _element_dofs, _gauss_data, _rotary,
+                                         full_matrices)
 from flexlink.reduction.settings import Reduction
 
 G = np.array([0.3, -1.2, -9.81])
@@ -144,16 +147,53 @@ def test_a_reduced_solid_link_runs_in_a_spatial_model():
     assert fl.modes(bare, n_modes=1).undamped_frequencies[0] > 1.001 * f_full[0]
 
 
-def test_an_imported_body_is_refused_in_space(tmp_path):
+def _export(tmp_path, mesh, order=None):
+    """The full hex8 mesh's K and M (flexlink's own elements) written as Matrix Market over
+    the mesh's nodes (3 DOFs each), as an FE code would; `order` permutes the DOFs."""
     import scipy.io
-    import scipy.sparse as sp
-    mesh = box_mesh(1.0, 0.04, 0.04, 2, 1, 1, "hex8")
-    for k in ("M", "K"):
-        scipy.io.mmwrite(tmp_path / f"{k}.mtx", sp.identity(3 * mesh.n_nodes, format="csr"))
-    m = fl.Mechanism("imported_solid", gravity=(0.0, 0.0, -9.81))
-    m.add(fl.MeshedLink(name="bar", mesh=mesh, mass_matrix=str(tmp_path / "M.mtx"),
-                        stiffness_matrix=str(tmp_path / "K.mtx"),
-                        reduction=Reduction(modes=2)),
-          fl.WeldJoint(name="root", parent="ground", child="bar"))
-    with pytest.raises(fl.ModelError, match="imported body .* is planar so far"):
-        m.compile()
+    link = fl.MeshedLink(name="bar", mesh=mesh, E=7e10, nu=0.33, density=2700.0)
+    x, conn, _ = full_layout(link, 3)
+    fam = FAMILIES[base_family(link, 3)]
+    K, M = full_matrices(fam, fam.element_data(link, x, conn), conn, len(x))
+    K, M = K[3:, 3:], M[3:, 3:]                      # without the link frame's origin node
+    if order is not None:
+        K, M = K[order][:, order], M[order][:, order]
+    for k, A in (("K", K), ("M", M)):
+        scipy.io.mmwrite(tmp_path / f"{k}.mtx", A)
+    return dict(mass_matrix=str(tmp_path / "M.mtx"), stiffness_matrix=str(tmp_path / "K.mtx"))
+
+
+def test_an_imported_solid_body_equals_the_native_reduced_link(tmp_path):
+    """A solid body's matrices from files (3 DOFs per node): with E and nu its reduced data
+    (stiffness tensors, invariants from M, frequencies) equal the native reduced link's to
+    1e-9; without them it is linear-elastic (warned); matrices in another DOF order are
+    refused naming the fix."""
+    mesh = box_mesh(1.0, 0.04, 0.04, 6, 1, 1, "hex8")
+    files = _export(tmp_path, mesh)
+    red = Reduction(modes=3, derivatives=1)
+
+    def data(**kw):
+        m = fl.Mechanism("imported_solid", gravity=(0.0, 0.0, -9.81))
+        m.add(fl.MeshedLink(name="bar", mesh=mesh, density=2700.0, reduction=red, **kw),
+              fl.WeldJoint(name="root", parent="ground", child="bar"),
+              fl.PointLoad(name="tip", body="bar", at=(1.0, 0.02, 0.02), force=(0, 0, -5.0)))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return m.compile().p.elements[0]
+
+    native = data(E=7e10, nu=0.33)
+    imported = data(E=7e10, nu=0.33, **files)
+    for f in ("K", "T3", "T4", "mass", "H", "G", "Mff", "frequencies"):
+        a, b = np.asarray(getattr(imported, f)), np.asarray(getattr(native, f))
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max(), err_msg=f)
+    with pytest.warns(ReductionWarning, match="no geometric stiffening"):
+        m = fl.Mechanism("linear_solid", gravity=(0.0, 0.0, -9.81))
+        m.add(fl.MeshedLink(name="bar", mesh=mesh, reduction=Reduction(modes=3, derivatives=0),
+                            **files), fl.WeldJoint(name="root", parent="ground", child="bar"))
+        lin = m.compile().p.elements[0]
+    assert np.abs(np.asarray(lin.T4)).max() == 0 and float(lin.mass[0]) == pytest.approx(
+        2700.0 * 0.04**2, rel=1e-12)
+    n = 3 * mesh.n_nodes
+    swapped = np.arange(n).reshape(-1, 3)[:, [1, 0, 2]].ravel()   # (u_y, u_x, u_z) per node
+    with pytest.raises(fl.ModelError, match="resists a rigid motion"):
+        data(**_export(tmp_path, mesh, swapped))

@@ -90,8 +90,6 @@ class ReducedTop:
 
 def reduced_top(mech, link, dim: int) -> ReducedTop:
     """The `ReducedTop` of a reduced link of `mech` (ModelError where it cannot be reduced)."""
-    if dim == 3:
-        _spatial_refusals(link)
     problems: list[Problem] = []
     nodes = set()
     for it, at, side in _attachments(mech, link.name):
@@ -111,16 +109,6 @@ def reduced_top(mech, link, dim: int) -> ReducedTop:
     rfam = reduced_family(fam.name, len(nodes), m - len(nodes) * fam.dofs_per_node)
     x, _, _ = full_layout(link, dim)
     return ReducedTop(rfam.name, (0, *sorted(nodes)), rfam.nodes_per_element, len(x))
-
-
-def _spatial_refusals(link):
-    """ModelError for what a spatial reduced link does not have yet: imported matrices (read
-    with 2 DOFs per node, planar)."""
-    if getattr(link, "mass_matrix", None) is not None:
-        raise ModelError([Problem(link.name, "an imported body (mass_matrix, "
-                                  "stiffness_matrix) is planar so far",
-                                  "leave out the matrix files: flexlink forms the solid's "
-                                  "matrices from its mesh (E, nu, density)")])
 
 
 @lru_cache(maxsize=16)

@@ -21,7 +21,8 @@ from ..elements.reduced3d import ReducedData3D
 from ..elements.reduced3d import invariants as invariants_3d
 from ..errors import ModelError, Problem
 from ..reduction.craig_bampton import craig_bampton, free_interface
-from ..reduction.fe_import import given_modes_basis, imported_matrices, invariants_from_mass
+from ..reduction.fe_import import (given_modes_basis, imported_matrices, invariants_from_mass,
+                                   invariants_from_mass_3d)
 from ..reduction.guidance import LOAD_ERROR_LIMIT
 
 
@@ -170,14 +171,15 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
         Kr, T3, T4 = energy_tensors(lambda q: energy(jnp.asarray(phi) @ q), m,
                                     0.01 * np.ptp(x_nodes, axis=0).max() / np.abs(phi).max(0))
     if imported:                  # inertia from M and the node positions, K q from the file
-        inv = invariants_from_mass(M, x_nodes, phi)
+        inv = (invariants_from_mass_3d if fam.dim == 3 else invariants_from_mass)(M, x_nodes,
+                                                                                  phi)
         Kf = phi.T @ (K @ phi)
         Kf = 0.5 * (Kf + Kf.T)
         if stiffening:
             _check_material(link, Kf, Kr)
         else:
             T3, T4 = np.zeros((m,) * 3), np.zeros((m,) * 4)
-            warnings.warn(f"{link.name}: an imported body without E, nu and thickness is "
+            warnings.warn(f"{link.name}: an imported body without its material (E, nu) is "
                           "linear-elastic in its frame (no geometric stiffening); where axial "
                           "or centrifugal loads matter its deflection can be several times "
                           "wrong (the slider-crank benchmark: 2.7 x): give the material so "
@@ -275,18 +277,18 @@ def _invariants(fam, data, conn, phi, d) -> dict:
 
 
 def _check_material(link, K_file, K_mesh, limit: float = 0.05):
-    """Refuse an imported body whose E, nu, thickness (used for its geometric stiffening) do
+    """Refuse an imported body whose E, nu (thickness) (used for its geometric stiffening) do
     not reproduce its imported stiffness within `limit` in the basis (a unit or material
     mix-up)."""
     scale = np.abs(K_file).max()
     err = float(np.abs(K_mesh - K_file).max() / scale) if scale > 0 else 0.0
     if err > limit:
-        raise ModelError([Problem(link.name, f"its E, nu and thickness give a stiffness "
+        raise ModelError([Problem(link.name, f"its E, nu (and thickness) give a stiffness "
                                   f"{100 * err:.1f} % away from the imported stiffness_matrix "
                                   "(in the reduced basis); the geometric stiffening formed "
                                   "from them would not belong to the imported body",
-                                  "give the material and thickness the FE code used, or leave "
-                                  "E, nu and thickness out (a linear-elastic body)")])
+                                  "give the material (and thickness) the FE code used, or "
+                                  "leave them out (a linear-elastic body)")])
 
 
 def imported_derivatives(link, settings) -> int:
@@ -296,7 +298,7 @@ def imported_derivatives(link, settings) -> int:
         from ..errors import ModelError, Problem
         raise ModelError([Problem(link.name, "modal derivatives need the link's element "
                                   "energies, which an imported body (mass_matrix, "
-                                  "stiffness_matrix) without E, nu and thickness does not "
+                                  "stiffness_matrix) without E, nu (thickness) does not "
                                   "have: it is linear-elastic (no geometric stiffening)",
                                   "set derivatives = 0 in its reduction, or give E, nu and "
                                   "thickness (flexlink forms the stiffening from the mesh)")])

@@ -12,7 +12,8 @@ nodes, elements and node sets) and the assembled matrices in
   `scipy.io.hb_read`;
 - SciPy's sparse ``.npz`` (`scipy.sparse.save_npz`).
 
-The matrices have 2 DOFs per node, (u_x, u_y) node after node, in the node order of the mesh
+The matrices have 2 DOFs per node for a plane mesh, (u_x, u_y) node after node, 3 for a solid
+mesh (u_x, u_y, u_z), in the node order of the mesh
 file (all its nodes, or only those the elements use), in SI units (kg, N/m) or, with
 ``matrix_units = "mm-t-s"``, in the millimetre–tonne–second system (mass in t, stiffness in
 N/mm). The modes file, when given, is a dense (n_dofs, n_modes) array in the same DOF order
@@ -125,20 +126,19 @@ def _file_node_map(link, mesh) -> tuple[int, np.ndarray]:
     from scipy.spatial import cKDTree
     from ..meshing.link_mesh import UNITS
     raw = meshio.read(str(Path(str(link.mesh)).expanduser().resolve())).points
-    pts = np.asarray(raw, dtype=float)[:, :2] * UNITS[link.units or "m"]
+    pts = np.asarray(raw, dtype=float)[:, :mesh.points.shape[1]] * UNITS[link.units or "m"]
     d, idx = cKDTree(pts).query(mesh.points)
     return len(pts), np.asarray(idx, dtype=np.int64)
 
 
 def imported_matrices(link, n_local: int) -> tuple[sp.csr_matrix, sp.csr_matrix, object]:
     """(K, M, modes or None) of a meshed link with imported matrices, over its local DOFs
-    (local node 0 the link frame's origin, mesh node k local node k + 1; 2 DOFs per node),
-    in N/m and kg; ModelError naming the link where the files do not fit its mesh."""
-    from ..meshing.link_mesh import LinkMesh
+    (local node 0 the link frame's origin, mesh node k local node k + 1; d DOFs per node,
+    the mesh's dimension: 2 plane, 3 solid), in N/m and kg; ModelError naming the link where
+    the files do not fit its mesh."""
     mesh = link.link_mesh()
-    if mesh.points.shape[1] != 2:
-        _fail(link.name, "imported matrices are read for plane meshes only",
-              "import a planar link's matrices (2 DOFs per node)")
+    d = mesh.points.shape[1]
+    comps = "(u_x, u_y)" if d == 2 else "(u_x, u_y, u_z)"
     k_mass, k_stiff = MATRIX_UNITS[link.matrix_units]
     M = read_matrix(link.mass_matrix, link.name, "mass_matrix") * k_mass
     K = read_matrix(link.stiffness_matrix, link.name, "stiffness_matrix") * k_stiff
@@ -146,33 +146,37 @@ def imported_matrices(link, n_local: int) -> tuple[sp.csr_matrix, sp.csr_matrix,
         _fail(link.name, f"mass_matrix is {M.shape[0]} × {M.shape[0]} and stiffness_matrix "
               f"{K.shape[0]} × {K.shape[0]}", "export both over the same DOFs")
     n_used = mesh.n_nodes
-    if isinstance(link.mesh, LinkMesh):
+    if not isinstance(link.mesh, (str, Path)):            # a mesh object given in Python
         n_file, file_of = n_used, np.arange(n_used)
     else:
         n_file, file_of = _file_node_map(link, mesh)
     n = K.shape[0]
-    if n == 2 * n_used:
+    if n == d * n_used:
         file_of, n_file = np.arange(n_used), n_used
-    elif n != 2 * n_file:
+    elif n != d * n_file:
         _fail(link.name, f"the matrices have {n} DOFs; the mesh has {n_used} nodes in its "
-              f"elements ({n_file} in the file), 2 DOFs each",
-              "export the matrices with 2 DOFs (u_x, u_y) per node, in the mesh file's node "
+              f"elements ({n_file} in the file), {d} DOFs each",
+              f"export the matrices with {d} DOFs {comps} per node, in the mesh file's node "
               "order")
-    dofs = (2 * file_of[:, None] + np.arange(2)).ravel()
+    dofs = (d * file_of[:, None] + np.arange(d)).ravel()
     modes = (read_modes(link.modes, n, link.name)[dofs] if link.modes is not None else None)
     K, M = K[dofs][:, dofs], M[dofs][:, dofs]
-    pad = sp.csr_matrix((2, 2))
+    pad = sp.csr_matrix((d, d))
     K, M = sp.block_diag([pad, K], format="csr"), sp.block_diag([pad, M], format="csr")
     if modes is not None:
-        modes = np.vstack([np.zeros((2, modes.shape[1])), modes])
-    _check_rigid(link, K, M, np.concatenate([np.zeros((1, 2)), mesh.points]))
+        modes = np.vstack([np.zeros((d, modes.shape[1])), modes])
+    _check_rigid(link, K, M, np.concatenate([np.zeros((1, d)), mesh.points]))
     return K, M, modes
 
 
 def rigid_fields(x_nodes) -> np.ndarray:
-    """(n_dofs, 3): the translations along x, y and the rotation about the origin as nodal
-    fields of a plane link (2 DOFs per node)."""
+    """The rigid motions as nodal fields of a link with only translation DOFs: in the plane
+    (2 DOFs per node) (n_dofs, 3) the translations along x, y and the rotation about the
+    origin; in space (3 per node) (n_dofs, 6) the translations and rotations about x, y, z."""
     x = np.asarray(x_nodes, dtype=float)
+    if x.shape[1] == 3:
+        from .guidance import spatial_rigid_directions
+        return spatial_rigid_directions(x, rotation_dofs=False)
     R = np.zeros((2 * len(x), 3))
     R[0::2, 0], R[1::2, 1] = 1.0, 1.0
     R[0::2, 2], R[1::2, 2] = -x[:, 1], x[:, 0]
@@ -183,16 +187,17 @@ def _check_rigid(link, K, M, x_nodes):
     """Refuse matrices that do not belong to the mesh: K must not resist the plane rigid
     motions of its nodes, M must be positive on them (a DOF order, unit or file mix-up shows
     here)."""
-    R = rigid_fields(x_nodes)[2:]
-    Kc, Mc = K[2:, 2:], M[2:, 2:]
+    d = np.asarray(x_nodes).shape[1]
+    R = rigid_fields(x_nodes)[d:]
+    Kc, Mc = K[d:, d:], M[d:, d:]
     scale = abs(Kc).max() * np.abs(R).max(0)
     leak = np.abs(Kc @ R).max(0)
     if np.any(leak > 1e-6 * scale * np.sqrt(Kc.shape[0])):
         _fail(link.name, "stiffness_matrix resists a rigid motion of the mesh's nodes "
               f"(|K r| up to {leak.max() / scale.max():.2g} of |K| |r|): it does not belong "
-              "to this mesh, its DOF order is not (u_x, u_y) per node, or it is constrained",
-              "export the unconstrained stiffness of the same mesh, 2 DOFs per node in the "
-              "mesh file's node order")
+              f"to this mesh, its DOF order is not {d} displacements per node, or it is "
+              "constrained", f"export the unconstrained stiffness of the same mesh, {d} DOFs "
+              "per node in the mesh file's node order")
     mass = np.einsum("ij,ij->j", R, Mc @ R)
     if not np.all(mass > 0) or not np.all(M.diagonal()[2:] >= 0):
         _fail(link.name, "mass_matrix is not positive on the rigid motions of the mesh",
@@ -217,6 +222,30 @@ def invariants_from_mass(M, x_nodes, phi) -> dict:
     return dict(mass=float(e[:, 0] @ (M @ e[:, 0])), Sbar=e.T @ (M @ r), S=e.T @ Mphi,
                 J0=float(r @ (M @ r)), I1=r @ Mphi, Itf=jr @ Mphi, Mff=phi.T @ Mphi,
                 St=0.5 * (st - st.T))
+
+
+def invariants_from_mass_3d(M, x_nodes, phi) -> dict:
+    """The spatial reduced link's invariants (`flexlink.elements.reduced3d`) from a mass
+    matrix M (n, n) over 3 DOFs per node, the node positions x_nodes (n/3, 3) [m] and the basis
+    phi (n, m). With the augmented fields Ψ̂ = [x, Φ] as nodal vectors, G_abIJ = ∫ρ Ψ̂_aI Ψ̂_bJ
+    is the mass product of the field carrying Ψ̂_I's a-component in direction b with Ψ̂_J's
+    b-component (exact for a mass whose elements interpolate the three components alike: any
+    isoparametric consistent or lumped mass)."""
+    x = np.asarray(x_nodes, dtype=float)
+    n = 3 * len(x)
+    aug = np.hstack([x.reshape(n, 1), phi])                  # (n, 1 + m): x then Φ
+    e = np.zeros((n, 3))
+    for a in range(3):
+        e[a::3, a] = 1.0
+    G = np.zeros((3, 3) + (aug.shape[1],) * 2)
+    for b in range(3):
+        Mb = M[:, b::3][b::3, :]                             # the b–b block over the nodes
+        for a in range(3):
+            G[a, b] = aug[a::3].T @ (Mb @ aug[b::3])
+    m = phi.shape[1]
+    return dict(mass=float(e[:, 0] @ (M @ e[:, 0])), H=e.T @ (M @ aug), G=G,
+                Mff=phi.T @ (M @ phi), Jr=np.zeros((3, 3)), Jrq=np.zeros((3, m)),
+                Mr=np.zeros((m, m)))
 
 
 def given_modes_basis(K, M, boundary, fixed, modes, n_keep: int | None, item: str):
