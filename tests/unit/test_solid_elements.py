@@ -396,7 +396,8 @@ def test_box_mesh_node_sets_and_volume():
 
 
 def test_read_solid_mesh_round_trip_and_errors(tmp_path):
-    """A VTU written by write_solid_mesh reads back equal (node sets kept); mirrored elements
+    """A VTU, .msh or .inp written by write_solid_mesh reads back equal (node sets kept);
+    mirrored elements
     are reported (and fixed by reorient=True), a mesh in mm without units gets a hint, an
     unsupported 3D cell and a surface-only mesh are refused by name."""
     import meshio
@@ -405,9 +406,10 @@ def test_read_solid_mesh_round_trip_and_errors(tmp_path):
     from flexlink.meshing.link_mesh import MeshError
     from flexlink.meshing.solid_mesh import read_solid_mesh, write_solid_mesh
     m = box_mesh(1.0, 0.2, 0.2, 3, 1, 1, "tet10")
-    write_solid_mesh(m, tmp_path / "bar.vtu")
-    back = read_solid_mesh(tmp_path / "bar.vtu")
-    assert back == m and set(back.node_sets) == set(m.node_sets)
+    for ext in ("vtu", "msh", "inp"):          # .msh: the sets as physical groups of vertices
+        write_solid_mesh(m, tmp_path / f"bar.{ext}")
+        back = read_solid_mesh(tmp_path / f"bar.{ext}")
+        assert back == m and set(back.node_sets) == set(m.node_sets), ext
     for kind, cell in (("hex20", "hexahedron20"), ("tet10", "tetra10")):   # Gmsh's own order
         q = box_mesh(1.0, 0.2, 0.2, 2, 1, 1, kind)
         meshio.write(tmp_path / f"{kind}.msh", meshio.Mesh(q.points, [(cell, q.cells[0][1])]),

@@ -364,6 +364,25 @@ def nodes_at(mesh: LinkMesh, where, *, tol: float | None = None, item: str = "li
     return idx
 
 
+def write_gmsh_with_sets(path, points, cells, sets) -> None:
+    """Write points (n, 3) [m] and meshio cells as Gmsh 2.2 ASCII with each node set
+    {name: node indices} a physical group of vertex elements (one per node), which
+    read_link_mesh and read_solid_mesh read back."""
+    import meshio
+    cells = list(cells)
+    phys = [np.zeros(len(c), int) for _, c in cells]             # 0: no physical group
+    geom = [np.ones(len(c), int) for _, c in cells]
+    field_data = {}
+    for tag, (name, s) in enumerate(sets.items(), start=1):
+        cells.append(("vertex", np.asarray(s)[:, None]))
+        phys.append(np.full(len(s), tag))
+        geom.append(np.full(len(s), tag))
+        field_data[name] = np.array([tag, 0])
+    m = meshio.Mesh(points, cells, field_data=field_data,
+                    cell_data={"gmsh:physical": phys, "gmsh:geometrical": geom})
+    meshio.write(str(path), m, file_format="gmsh22", binary=False)
+
+
 def write_link_mesh(mesh: LinkMesh, path) -> None:
     """Write a link mesh with meshio; the format follows the suffix. Node sets are kept: in .msh
     (Gmsh 2.2 ASCII) as physical groups of vertex elements (one per node), in .inp as *NSET,
@@ -376,17 +395,7 @@ def write_link_mesh(mesh: LinkMesh, path) -> None:
     pts = np.column_stack([mesh.points, np.zeros(mesh.n_nodes)])
     sets = {n: s for n, s in mesh.node_sets.items() if len(s)}
     if path.suffix == ".msh":
-        phys = [np.zeros(len(c), int) for _, c in cells]         # 0: no physical group
-        geom = [np.ones(len(c), int) for _, c in cells]
-        field_data = {}
-        for tag, (name, s) in enumerate(sets.items(), start=1):
-            cells.append(("vertex", np.asarray(s)[:, None]))
-            phys.append(np.full(len(s), tag))
-            geom.append(np.full(len(s), tag))
-            field_data[name] = np.array([tag, 0])
-        m = meshio.Mesh(pts, cells, field_data=field_data,
-                        cell_data={"gmsh:physical": phys, "gmsh:geometrical": geom})
-        meshio.write(str(path), m, file_format="gmsh22", binary=False)
+        write_gmsh_with_sets(path, pts, cells, sets)
     elif path.suffix == ".inp":
         meshio.write(str(path), meshio.Mesh(pts, cells, point_sets=sets))
     else:

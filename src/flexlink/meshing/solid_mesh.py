@@ -267,11 +267,16 @@ def read_solid_mesh(path, *, units: str | None = None, scale: float | None = Non
 
 def write_solid_mesh(mesh: SolidMesh, path) -> None:
     """Write a solid mesh with meshio (format from the suffix; points in metres); node sets as
-    point-data flags 'node_set:<name>' (VTU and the like) or point sets (.inp)."""
+    physical groups of vertices (.msh, Gmsh 2.2), point sets (.inp) or point-data flags
+    'node_set:<name>' (VTU and the like); read_solid_mesh reads them all back."""
     import meshio
+    from .link_mesh import write_gmsh_with_sets
     to = {v: k for k, v in _FROM_MESHIO.items()}
     cells = [(to[k], np.asarray(c)) for k, c in mesh.cells]
     sets = {n: s for n, s in mesh.node_sets.items() if len(s)}
+    if Path(path).suffix == ".msh":
+        write_gmsh_with_sets(path, mesh.points, cells, sets)
+        return
     if Path(path).suffix == ".inp":
         meshio.write(str(path), meshio.Mesh(mesh.points, cells, point_sets=sets))
         return

@@ -299,9 +299,9 @@ def build_topology(mech: Mechanism, formulation: str = "coupled", *, validate: b
     drives = _drives(mech, joints, problems)
     tree, cut, placed = _spanning_tree(joints, body_items)
     _check_structure(mech, joints, tree, cut, placed, body_items, drives, problems)
-    if (any([_no_family(lk, dim, problems) for lk in links])
-            or len(problems) > n_value_problems):
-        raise ModelError(problems)   # the structure is broken: numbering cannot go on
+    if (any([_no_family(lk, dim, problems) for lk in links]) or len(problems) > n_value_problems
+            or any(is_reduced(body_items.get(p.item)) for p in problems)):
+        raise ModelError(problems)   # the structure (or a link to reduce) is broken
 
     order = [j.child for j in tree]
     body_index = {n: i for i, n in enumerate(order)}
