@@ -197,3 +197,19 @@ def test_an_imported_solid_body_equals_the_native_reduced_link(tmp_path):
     swapped = np.arange(n).reshape(-1, 3)[:, [1, 0, 2]].ravel()   # (u_y, u_x, u_z) per node
     with pytest.raises(fl.ModelError, match="resists a rigid motion"):
         data(**_export(tmp_path, mesh, swapped))
+
+
+def test_a_broken_mesh_is_reported_before_it_is_reduced():
+    """A reduced solid link whose mesh lacks its root set: one ModelError naming the set and
+    the fix, and no reduction attempted on the floating mesh (no warning from it)."""
+    from flexlink.meshing.solid_mesh import SolidMesh
+    mesh = box_mesh(1.0, 0.04, 0.04, 2, 1, 1, "hex8")
+    bare = SolidMesh(mesh.points, mesh.cells, {}, "no sets", "m")
+    m = fl.Mechanism("no_root", gravity=(0.0, 0.0, -9.81))
+    m.add(fl.MeshedLink(name="bar", mesh=bare, E=7e10, nu=0.33, density=2700.0,
+                        reduction=Reduction(modes=2)),
+          fl.WeldJoint(name="root", parent="ground", child="bar"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(fl.ModelError, match="no node set 'root'"):
+            m.compile()

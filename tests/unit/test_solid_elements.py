@@ -397,9 +397,8 @@ def test_box_mesh_node_sets_and_volume():
 
 def test_read_solid_mesh_round_trip_and_errors(tmp_path):
     """A VTU, .msh or .inp written by write_solid_mesh reads back equal (node sets kept);
-    mirrored elements
-    are reported (and fixed by reorient=True), a mesh in mm without units gets a hint, an
-    unsupported 3D cell and a surface-only mesh are refused by name."""
+    mirrored elements are reported (and fixed by reorient=True), a mesh in mm without units
+    gets a hint, an unsupported 3D cell and a surface-only mesh are refused by name."""
     import meshio
 
     from flexlink.meshing.box_mesh import box_mesh
