@@ -73,6 +73,7 @@ from .spatial_reactions import spatial_reaction_histories
 from .visual_outputs import visual_variables
 from .stresses import link_stresses, stress_variables
 from .mesh_fields import mesh_variables, reduced_meshed_links
+from .reduced_beams import with_full_beams
 from .solid_fields import solid_variables
 
 
@@ -354,8 +355,7 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                                           "constraint multipliers (reaction forces/torques)")
     its = np.zeros(t.size)
     its[1:1 + np.asarray(sol.newton_iterations).size] = np.asarray(sol.newton_iterations)
-    dv["newton_iterations"] = da(its, ("time",), "1", "Newton iterations of the steps since "
-                                 "the previous saved time")
+    dv["newton_iterations"] = da(its, ("time",), "1", "Newton iterations since the previous save")
 
     if stresses and top.links:
         dv.update(stress_variables(link_stresses(model, q, mechanism), t))
@@ -372,7 +372,7 @@ def to_dataset(solution, mechanism=None, *, model_file=None, model_sha256=None,
                 [mcoords[f"{lt.name}_mesh_{a}0"][1] for a in "xy"], -1),
                 mvars[f"{lt.name}_mesh_displacement"].values))
 
-    ds = xr.Dataset(dv, coords=coords)
+    ds = with_full_beams(xr.Dataset(dv, coords=coords), sol, mechanism, stresses)
     ds = ds.assign(headline_variables(ds, [lt.name for lt in top.links]))  # results.headline
     integ = sol.integrator
     attrs = {
