@@ -104,6 +104,7 @@ def test_connected_tip_face_is_statically_exact(kind):
                                        atol=1e-9 * np.abs(th_ref).max())
 
 
+@pytest.mark.slow
 def test_a_ball_joint_at_a_connected_face_runs():
     """A hex8 bar welded to ground carries a pendulum hung from its tip face by a ball
     joint at the face's averaging connection: it compiles, its frequencies are upper bounds

@@ -140,8 +140,23 @@ def test_a_reduced_solid_link_runs_in_a_spatial_model():
     f_full = fl.modes(full, n_modes=3).undamped_frequencies
     f_red = fl.modes(red, n_modes=3).undamped_frequencies
     np.testing.assert_allclose(f_red, f_full, rtol=1e-5)        # measured 6e-7
-    # without modal derivatives the basis cannot foreshorten: the loaded bar is too stiff
-    # (the same 0.5 % in the plane; docs/reduction.md)
+
+
+@pytest.mark.slow
+def test_without_modal_derivatives_the_loaded_solid_is_too_stiff():
+    """The bar of the test above with 16 modes and no modal derivatives: the basis cannot
+    foreshorten, the loaded bar's first frequency is > 0.1 % too high (measured 0.25 %; the
+    same 0.5 % in the plane; docs/reduction.md)."""
+    mesh = box_mesh(1.0, 0.04, 0.04, 8, 2, 2, "hex8")
+
+    def model(**kw):
+        m = fl.Mechanism("solid_hub", gravity=(0.0, 0.0, -9.81))
+        m.add(fl.MeshedLink(name="bar", mesh=mesh, E=7e10, nu=0.33, density=2700.0, **kw),
+              fl.WeldJoint(name="root", parent="ground", child="bar"),
+              fl.PointLoad(name="tip", body="bar", at=(1.0, 0.0, 0.0), force=(0, 0, -20.0)))
+        return m
+
+    f_full = fl.modes(model().compile(), n_modes=1).undamped_frequencies
     with pytest.warns(ReductionWarning, match="misses"):     # no inertia load shapes either
         bare = model(reduction=Reduction(modes=16, derivatives=0, static_loads=())).compile()
     assert fl.modes(bare, n_modes=1).undamped_frequencies[0] > 1.001 * f_full[0]
