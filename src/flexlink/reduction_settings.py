@@ -20,8 +20,9 @@ class Reduction(BaseModel):
         (Idelsohn & Cardona 1985; k (k + 1)/2 shapes), so the projected Green–Lagrange energy
         represents the foreshortening of bending; 0: none.
     static_loads: the static responses of the link-frame inertia loads added to the basis:
-        'spin' (the centrifugal load of a rotation about the link frame's origin),
-        'acceleration' (uniform accelerations along x and y).
+        'spin' (the centrifugal load of a rotation about the link frame's origin; in space
+        the six linear fields that span it for any axis), 'acceleration' (uniform
+        accelerations along x and y, in space also z).
     damping: modal damping ratio ζ of every normal mode, or one per mode [-] (added to the
         link's Rayleigh damping).
     """
