@@ -68,7 +68,10 @@ def _link_matrices(mech, name: str):
 def suggest_reduction(mech, link: str, load_frequency_hz, *, factor: float = 2.0,
                       minimum: int = 2, candidates: int = 12) -> ReductionAdvice:
     """The `ReductionAdvice` for link `link` of `mech` under loads up to `load_frequency_hz`
-    [Hz] (a number or the spectrum's lines; e.g. the drive speed's first harmonics k Ω/2π)."""
+    [Hz] (a number or the spectrum's lines; e.g. the drive speed's first harmonics k Ω/2π):
+    every fixed-interface mode below `factor` × that, at least `minimum` (in space `minimum`
+    per bending plane: 2 × minimum), never splitting a pair of equal frequencies (a symmetric
+    section's two bending planes)."""
     lk, fam, x, conn, fixed, K, M, nodes, bdofs = _link_matrices(mech, link)
     fixed = np.array(sorted(fixed), dtype=int)
     n_int = K.shape[0] - len(fixed) - len(bdofs)
@@ -77,7 +80,11 @@ def suggest_reduction(mech, link: str, load_frequency_hz, *, factor: float = 2.0
              else free_interface(K, M, k, fixed=fixed))
     f = np.asarray(basis.frequencies_hz)
     f_load = float(np.max(np.asarray(load_frequency_hz, dtype=float)))
-    n = max(minimum, modes_for_frequency(f, f_load, factor))
+    spatial = x.shape[1] == 3
+    least = 2 * minimum if spatial else minimum        # in space: `minimum` per bending plane
+    n = min(max(least, modes_for_frequency(f, f_load, factor)), len(f))
+    while 0 < n < len(f) and f[n] - f[n - 1] <= 1e-6 * f[n]:
+        n += 1                                          # never split a pair of equal modes
     dirs = (spatial_rigid_directions(x, rotation_dofs=fam.dofs_per_node == 6)
             if x.shape[1] == 3 else planar_rigid_directions(x, rotation_dof=fam.dofs_per_node
                                                             == 3))
@@ -92,7 +99,8 @@ def suggest_reduction(mech, link: str, load_frequency_hz, *, factor: float = 2.0
     text = (f"{link}: {len(nodes)} interface node(s); fixed-interface modes "
             f"{', '.join(f'{v:.4g}' for v in f[:6])} Hz; the loads reach {f_load:.4g} Hz, so "
             f"every mode below {factor:g} x {f_load:.4g} Hz = {factor * f_load:.4g} Hz is "
-            f"kept, at least {minimum}: modes = {n} (with the modal derivatives of the "
+            f"kept, at least {least}{' (two bending planes)' if spatial else ''}: modes = "
+            f"{n} (with the modal derivatives of the "
             "constraint modes and the lowest modes, and the inertia load shapes)")
     return ReductionAdvice(Reduction(modes=n), n, f, f_load, np.asarray(cum), text)
 
