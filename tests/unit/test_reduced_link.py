@@ -146,3 +146,44 @@ def test_the_shapes_vanish_at_the_interface_and_only_the_constraint_modes_move_i
     assert phi.shape[1] > 2 + 3 + 3
     assert np.array_equal(phi[[2 * k, 2 * k + 1]], np.eye(2, phi.shape[1]))
     assert not phi[sorted(fixed)].any()
+
+
+def test_the_stiffening_force_and_its_custom_tangent_are_the_tensor_contractions():
+    """`stiffening_force` (its tangent T₃·q + ½T₄:qq formed once per point) equals
+    ½T₃:qq + ⅙T₄:qqq and its forward, reverse and second derivatives, and those in T₃, T₄,
+    equal the plain contractions' (symmetric random tensors)."""
+    import itertools
+    import math
+
+    import jax
+    import jax.numpy as jnp
+
+    from flexlink.elements.reduced import stiffening_force
+
+    rng = np.random.default_rng(0)
+    m = 6
+
+    def sym(T):
+        return sum(np.transpose(T, p) for p in itertools.permutations(range(T.ndim))) / \
+            math.factorial(T.ndim)
+
+    T3, T4 = sym(rng.normal(size=(m,) * 3)), sym(rng.normal(size=(m,) * 4))
+    q = rng.normal(size=m)
+
+    def plain(q, T3=T3, T4=T4):
+        return (0.5 * jnp.einsum("ijk,j,k->i", T3, q, q)
+                + jnp.einsum("ijkl,j,k,l->i", T4, q, q, q) / 6.0)
+
+    def f(q):
+        return stiffening_force(T3, T4, q)
+
+    tol = dict(rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(f(q), plain(q), **tol)
+    np.testing.assert_allclose(jax.jit(jax.jacfwd(f))(q), jax.jacfwd(plain)(q), **tol)
+    np.testing.assert_allclose(jax.jacrev(f)(q), jax.jacfwd(plain)(q), **tol)
+    np.testing.assert_allclose(jax.hessian(lambda v: f(v)[0])(q),
+                               jax.hessian(lambda v: plain(v)[0])(q), **tol)
+    np.testing.assert_allclose(jax.jacfwd(lambda T: stiffening_force(T, T4, q))(T3),
+                               jax.jacfwd(lambda T: plain(q, T3=T))(T3), **tol)
+    np.testing.assert_allclose(jax.grad(lambda T: stiffening_force(T3, T, q).sum())(T4),
+                               jax.grad(lambda T: plain(q, T4=T).sum())(T4), **tol)

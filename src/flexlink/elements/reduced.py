@@ -36,6 +36,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.custom_derivatives import SymbolicZero
 
 from . import reduced3d
 from .family import FAMILIES, LinkFamily, formulated_forces, register_family
@@ -83,12 +84,41 @@ def inertia_forces(k: ReducedData, R, tw, twr, q, qd, qdd, gravity):
     return jnp.concatenate([f_r, f_th[None]]), f_q
 
 
+@jax.custom_jvp
+def stiffening_force(T3, T4, q):
+    """½ T₃:qq + ⅙ T₄:qqq (m,): the projected energy's cubic and quartic terms' force (T₃,
+    T₄ fully symmetric). Its tangent is the matrix T₃·q + ½ T₄:qq, formed once per
+    linearization point (m⁴) and applied to each tangent direction (m²), so the Newton
+    matrix's forward-mode columns do not each repeat the m⁴ contraction."""
+    T3q = jnp.einsum("ijk,k->ij", T3, q)
+    T4qq = jnp.einsum("ijkl,k,l->ij", T4, q, q)
+    return (0.5 * T3q + T4qq / 6.0) @ q
+
+
+def _stiffening_force_jvp(primals, tangents):
+    T3, T4, q = primals
+    dT3, dT4, dq = tangents
+    T3q = jnp.einsum("ijk,k->ij", T3, q)
+    T4qq = jnp.einsum("ijkl,k,l->ij", T4, q, q)
+    f = (0.5 * T3q + T4qq / 6.0) @ q
+    df = jnp.zeros_like(f)
+    if not isinstance(dq, SymbolicZero):
+        df = df + (T3q + 0.5 * T4qq) @ dq
+    if not isinstance(dT3, SymbolicZero):
+        df = df + 0.5 * jnp.einsum("ijk,j,k->i", dT3, q, q)
+    if not isinstance(dT4, SymbolicZero):
+        df = df + jnp.einsum("ijkl,j,k,l->i", dT4, q, q, q) / 6.0
+    return f, df
+
+
+stiffening_force.defjvp(_stiffening_force_jvp, symbolic_zeros=True)
+
+
 def elastic_forces(k: ReducedData, q, qd, *, geometric: bool = True):
     """K q + ½ T₃:qq + ⅙ T₄:qqq (+ D_r q̇): the projected Green–Lagrange internal force."""
     f = k.K @ q
     if geometric:
-        f = (f + 0.5 * jnp.einsum("ijk,j,k->i", k.T3, q, q)
-             + jnp.einsum("ijkl,j,k,l->i", k.T4, q, q, q) / 6.0)
+        f = f + stiffening_force(k.T3, k.T4, q)
     return f + k.Dr @ qd
 
 
