@@ -62,3 +62,19 @@ def test_the_reduced_static_sag_is_the_full_meshs():
     tip = b[int(np.argmin(np.linalg.norm(pts - [1.0, 0.0, 0.0], axis=1))) + 1]
     assert a[2] < -5e-4
     np.testing.assert_allclose(tip, a, atol=1e-8 * abs(a[2]))
+
+
+def test_a_full_solid_link_model_file_runs_and_reports_its_peaks(tmp_path):
+    """The example without its reduction (the full 325-coordinate mesh) runs a few steps from
+    the command line and prints the bar's peak displacement and von Mises stress (the summary
+    used to fail on a full solid's envelope)."""
+    text = EXAMPLE.read_text().replace('reduction = {method = "craig_bampton", modes = 4}\n', "")
+    text = text.replace('"meshes/solid_bar.inp"', repr(str(EXAMPLE.parent / "meshes" /
+                                                            "solid_bar.inp")).replace("'", '"'))
+    assert "reduction = " not in text
+    path = tmp_path / "solid_full.toml"
+    path.write_text(text)
+    r = CliRunner().invoke(app, ["run", str(path), "--t-end", "0.01", "-o",
+                                 str(tmp_path / "full.nc")])
+    assert r.exit_code == 0, r.output
+    assert "bar peak |displacement|" in r.output and "bar peak von Mises stress" in r.output
