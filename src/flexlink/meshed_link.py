@@ -181,14 +181,14 @@ def meshed_link_values(link: MeshedLink, problems: list[Problem], dim: int = 2) 
                                 "mesh a spatial link with volume elements (hex, tet) and a "
                                 "planar one with plane elements (quad, tri)"))
     t = link.thickness
-    if link.imported():
+    if solid and t is not None:
+        problems.append(Problem(link.name, "a solid mesh has no thickness",
+                                "remove thickness"))
+    elif link.imported():
         pass                                  # the matrices hold the section
     elif not solid and not (isinstance(t, (int, float)) and 0 < t < float("inf")):
         problems.append(Problem(link.name, f"thickness must be a finite number > 0, got {t!r}",
                                 "give the plate's thickness in m"))
-    elif solid and t is not None:
-        problems.append(Problem(link.name, "a solid mesh has no thickness",
-                                "remove thickness"))
     kinds = sorted({k for k, _ in mesh.cells})
     if len(kinds) != 1:
         problems.append(Problem(link.name, f"the mesh mixes element kinds {kinds}",
@@ -232,9 +232,10 @@ def _imported_values(link: MeshedLink, problems: list[Problem], dim: int = 2) ->
     elif given and not (isinstance(link.E, (int, float)) and 0 < link.E < float("inf")
                         and isinstance(link.nu, (int, float)) and -1 < link.nu < 0.5
                         and t_ok):
-        problems.append(Problem(link.name, f"{', '.join(f'{k} = {getattr(link, k)!r}' for k in keys)} "
-                                "are not a material", "give E > 0 [Pa], -1 < nu < 0.5"
-                                + (" and thickness > 0 [m]" if dim == 2 else "")))
+        values = ", ".join(f"{k} = {getattr(link, k)!r}" for k in keys)
+        problems.append(Problem(link.name, f"{values} are not a material", "give E > 0 [Pa], "
+                                "-1 < nu < 0.5" + (" and thickness > 0 [m]" if dim == 2
+                                                   else "")))
     for k in ("mass_matrix", "stiffness_matrix", "modes"):
         v = getattr(link, k)
         if isinstance(v, str) and not Path(v).expanduser().is_file():

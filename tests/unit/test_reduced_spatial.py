@@ -181,8 +181,8 @@ def _export(tmp_path, mesh, order=None):
 def test_an_imported_solid_body_equals_the_native_reduced_link(tmp_path):
     """A solid body's matrices from files (3 DOFs per node): with E and nu its reduced data
     (stiffness tensors, invariants from M, frequencies) equal the native reduced link's to
-    1e-9; without them it is linear-elastic (warned); matrices in another DOF order are
-    refused naming the fix."""
+    1e-9; without them it is linear-elastic (warned); matrices in another DOF order, a
+    thickness on a solid and half a material are refused naming the fix."""
     mesh = box_mesh(1.0, 0.04, 0.04, 6, 1, 1, "hex8")
     files = _export(tmp_path, mesh)
     red = Reduction(modes=3, derivatives=1)
@@ -212,6 +212,10 @@ def test_an_imported_solid_body_equals_the_native_reduced_link(tmp_path):
     swapped = np.arange(n).reshape(-1, 3)[:, [1, 0, 2]].ravel()   # (u_y, u_x, u_z) per node
     with pytest.raises(fl.ModelError, match="resists a rigid motion"):
         data(**_export(tmp_path, mesh, swapped))
+    with pytest.raises(fl.ModelError, match="a solid mesh has no thickness"):
+        data(E=7e10, nu=0.33, thickness=0.01, **_export(tmp_path, mesh))
+    with pytest.raises(fl.ModelError, match="needs all of E and nu"):
+        data(E=7e10, **files)
 
 
 def test_a_broken_mesh_is_reported_before_it_is_reduced():

@@ -197,8 +197,9 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     omega = 2 * np.pi * np.asarray(basis.frequencies_hz)
     for j in range(basis.n_normal):
         Dr[len(bdofs) + j, len(bdofs) + j] += 2.0 * zeta[j] * omega[j]
-    out = (ReducedData3D if fam.dim == 3 else ReducedData)(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega,
-                      **{k: np.asarray(v, dtype=float) for k, v in inv.items()})
+    data_class = ReducedData3D if fam.dim == 3 else ReducedData
+    out = data_class(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega,
+                     **{k: np.asarray(v, dtype=float) for k, v in inv.items()})
     return jax.tree_util.tree_map(lambda a: np.asarray(a, dtype=float)[None], out)
 
 
