@@ -232,3 +232,39 @@ def test_a_broken_mesh_is_reported_before_it_is_reduced():
         warnings.simplefilter("error")
         with pytest.raises(fl.ModelError, match="no node set 'root'"):
             m.compile()
+
+
+@pytest.mark.slow
+def test_sensitivities_pass_through_a_spatial_reduced_link():
+    """The exact derivative of the turret arm's tip sag (a reduced link's interface
+    coordinate) with respect to the payload's mass, in reverse and forward mode, equals the
+    central finite difference (the stiffening force's custom tangent transposes)."""
+    from pathlib import Path
+    from flexlink.io.model_file import load_model
+    mech, _ = load_model(Path(__file__).resolve().parents[2] / "examples" /
+                         "flexible_turret.toml")
+
+    def with_(m, name, **update):
+        out = fl.Mechanism(m.name, gravity=m.gravity)
+        for it in m.items:
+            out.add(it.model_copy(update=update) if it.name == name else it)
+        return out
+
+    red = with_(mech, "arm", reduction=Reduction(modes=2))
+    k = list(red.compile().top.coord_names).index("arm.node6.uz")
+
+    def response(s):
+        return s.q[-1, k]
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rev = fl.sensitivity(red, ["payload.mass"], response, t_end=0.04, dt=2e-3)
+        fwd = fl.sensitivity(red, ["payload.mass"], response, t_end=0.04, dt=2e-3,
+                             mode="forward")
+        ends = [fl.simulate(with_(red, "payload", mass=2.0 + h).compile(), 0.04, 2e-3).q[-1, k]
+                for h in (-1e-3, 1e-3)]
+    fd = (ends[1] - ends[0]) / 2e-3
+    assert rev.value < -1e-4                                   # it sags
+    assert rev.gradient["payload.mass"] == pytest.approx(fd, rel=1e-4)
+    assert fwd.gradient["payload.mass"] == pytest.approx(rev.gradient["payload.mass"],
+                                                         rel=1e-8)
