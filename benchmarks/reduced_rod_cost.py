@@ -45,16 +45,16 @@ def rod_model(nx: int, reduction):
     return out.compile(), mesh.n_nodes
 
 
-def timed(model, steps: int, repeat: int):
-    """(first call [s], median warm call [s]) of `steps` steps of 1e-5 s."""
+def timed(model, steps: int, repeat: int, dt: float = 1e-5):
+    """(first call [s], median warm call [s]) of `steps` steps of dt [s]."""
     import flexlink as fl
     t0 = time.perf_counter()
-    fl.simulate(model, steps * 1e-5, 1e-5, save_every=steps)
+    fl.simulate(model, steps * dt, dt, save_every=steps)
     first = time.perf_counter() - t0
     warm = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fl.simulate(model, steps * 1e-5, 1e-5, save_every=steps)
+        fl.simulate(model, steps * dt, dt, save_every=steps)
         warm.append(time.perf_counter() - t0)
     return first, statistics.median(warm)
 

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import time
 import warnings
 from pathlib import Path
+
+from reduced_rod_cost import timed          # the same timing (first call, warm median)
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "results" / "reduced_solid_cost.json"
@@ -43,20 +44,6 @@ def solid_model(nx: int, reduction):
     return m.compile(), mesh.n_nodes
 
 
-def timed(model, steps: int, repeat: int):
-    """(first call [s], median warm call [s]) of `steps` steps of DT."""
-    import flexlink as fl
-    t0 = time.perf_counter()
-    fl.simulate(model, steps * DT, DT, save_every=steps)
-    first = time.perf_counter() - t0
-    warm = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fl.simulate(model, steps * DT, DT, save_every=steps)
-        warm.append(time.perf_counter() - t0)
-    return first, statistics.median(warm)
-
-
 def main():
     """Run the comparison and write the JSON file."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -72,8 +59,8 @@ def main():
         t0 = time.perf_counter()
         red, _ = solid_model(args.nx, Reduction(modes=4))
         reduce_s = time.perf_counter() - t0
-        f_first, f_warm = timed(full, args.steps, args.repeat)
-        r_first, r_warm = timed(red, args.steps, args.repeat)
+        f_first, f_warm = timed(full, args.steps, args.repeat, DT)
+        r_first, r_warm = timed(red, args.steps, args.repeat, DT)
     res = {"case": "spun-up hub with a hex8 bar, dt = 2e-3 s", "mesh_nodes": n_nodes,
            "steps": args.steps, "repeat": args.repeat,
            "full": {"coordinates": full.top.n_full, "first_call_s": f_first,

@@ -114,6 +114,15 @@ def test_the_residual_is_the_kinetic_energys_lagrange_form():
     np.testing.assert_allclose(f_tw[:3], float(k.mass) * a[:3], rtol=1e-12)
 
 
+def _loaded_bar(mesh, **kw):
+    """A hex8 bar welded to ground under gravity and a 20 N tip load (its MeshedLink keys kw)."""
+    m = fl.Mechanism("solid_hub", gravity=(0.0, 0.0, -9.81))
+    m.add(fl.MeshedLink(name="bar", mesh=mesh, E=7e10, nu=0.33, density=2700.0, **kw),
+          fl.WeldJoint(name="root", parent="ground", child="bar"),
+          fl.PointLoad(name="tip", body="bar", at=(1.0, 0.0, 0.0), force=(0, 0, -20.0)))
+    return m
+
+
 def _tip(mesh):
     """The link node (mesh node + 1) at the tip face's centre."""
     return int(np.argmin(np.linalg.norm(mesh.points - [1.0, 0.0, 0.0], axis=1))) + 1
@@ -126,11 +135,7 @@ def test_a_reduced_solid_link_runs_in_a_spatial_model():
     mesh = box_mesh(1.0, 0.04, 0.04, 8, 2, 2, "hex8")
 
     def model(**kw):
-        m = fl.Mechanism("solid_hub", gravity=(0.0, 0.0, -9.81))
-        m.add(fl.MeshedLink(name="bar", mesh=mesh, E=7e10, nu=0.33, density=2700.0, **kw),
-              fl.WeldJoint(name="root", parent="ground", child="bar"),
-              fl.PointLoad(name="tip", body="bar", at=(1.0, 0.0, 0.0), force=(0, 0, -20.0)))
-        return m
+        return _loaded_bar(mesh, **kw)
 
     full = model().compile()
     red = model(reduction=Reduction(modes=4, derivatives=3)).compile()
@@ -150,11 +155,7 @@ def test_without_modal_derivatives_the_loaded_solid_is_too_stiff():
     mesh = box_mesh(1.0, 0.04, 0.04, 8, 2, 2, "hex8")
 
     def model(**kw):
-        m = fl.Mechanism("solid_hub", gravity=(0.0, 0.0, -9.81))
-        m.add(fl.MeshedLink(name="bar", mesh=mesh, E=7e10, nu=0.33, density=2700.0, **kw),
-              fl.WeldJoint(name="root", parent="ground", child="bar"),
-              fl.PointLoad(name="tip", body="bar", at=(1.0, 0.0, 0.0), force=(0, 0, -20.0)))
-        return m
+        return _loaded_bar(mesh, **kw)
 
     f_full = fl.modes(model().compile(), n_modes=1).undamped_frequencies
     with pytest.warns(ReductionWarning, match="misses"):     # no inertia load shapes either

@@ -49,9 +49,10 @@ def full_matrices(fam, data, conn, n_nodes):
     Hessian of the family's linear strain energy) and the consistent mass Σ W NᵀN."""
     d = fam.dofs_per_node
     edofs = _element_dofs(conn, d)
-    N, _, W = _gauss_data(fam.constants(data))
+    const = fam.constants(data)
+    N, _, W = _gauss_data(const)
     Me = np.einsum("eg,egai,egaj->eij", W, N, N)
-    rot = _rotary(fam.constants(data))
+    rot = _rotary(const)
     if rot is not None:                      # a spatial beam's section rotary inertia
         Me = Me + np.einsum("egai,egab,egbj->eij", rot[0], rot[1], rot[0])
     zero = jnp.zeros(edofs.shape[1])
@@ -187,9 +188,9 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
                           stacklevel=2)
         Kr = Kf
     elif fam.dim == 3:
-        N, Xg, W = _gauss_data(fam.constants(data))
-        inv = invariants_3d(N, Xg, W, phi[_element_dofs(conn, d)],
-                            *(_rotary(fam.constants(data)) or ()))
+        const = fam.constants(data)
+        inv = invariants_3d(*_gauss_data(const), phi[_element_dofs(conn, d)],
+                            *(_rotary(const) or ()))
     else:
         inv = _invariants(fam, data, conn, phi, d)
     Dr = link.rayleigh_alpha * inv["Mff"] + link.rayleigh_beta * Kr
