@@ -106,9 +106,10 @@ def test_connected_tip_is_statically_exact(kind):
 def test_connected_tip_edge_runs_in_the_slider_crank_like_the_pinned_node():
     """The slider pinned to the rod's tip edge (3 nodes) through an averaging connection
     follows the rod pinned at the edge's middle node within 0.1 % of the peak midpoint
-    deflection (Green–Lagrange strain); through a rigid connection, with the linear strain
-    model, within 1 % of the same with the linear strain model (a rigid end section against a
-    pinned node: measured 0.4 %). A rigid connection with Green–Lagrange strain is refused."""
+    deflection (Green–Lagrange strain); through a rigid connection within 1 % (a rigid end
+    section against a pinned node), with the linear strain model (measured 0.4 %) and with the
+    Green–Lagrange strain, the set's rotation exact (`flexlink.elements.reduced_rim`; measured
+    0.18 %; the linearized rotation made the rod 30-50 % too stiff)."""
     from flexlink.results.reduced_outputs import recovered_displacements
     a, i = np.pi * 0.006**2 / 4, np.pi * 0.006**4 / 64
     h = np.sqrt(12 * i / a)
@@ -138,12 +139,12 @@ def test_connected_tip_edge_runs_in_the_slider_crank_like_the_pinned_node():
         return (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]) / np.linalg.norm(b, axis=1) / L
 
     for kinds, formulation, tol in (((None, "averaging"), "coupled", 1e-3),
-                                    ((None, "rigid"), "linear", 1e-2)):
+                                    ((None, "rigid"), "linear", 1e-2),
+                                    ((None, "rigid"), "coupled", 1e-2)):
         w0, w1 = (deflection(k, formulation) for k in kinds)
         assert np.all(np.isfinite(w1)) and np.abs(w0).max() > 5e-3
-        assert np.abs(w1 - w0).max() < tol * np.abs(w0).max(), (kinds, formulation)
-    with pytest.raises(ModelError, match="averaging"):
-        case("rigid").compile()
+        err = np.abs(w1 - w0).max() / np.abs(w0).max()
+        assert err < tol, (kinds, formulation)
 
 
 def test_bad_connections_are_refused():

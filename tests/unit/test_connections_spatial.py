@@ -105,13 +105,15 @@ def test_connected_tip_face_is_statically_exact(kind):
 
 
 @pytest.mark.slow
-def test_a_ball_joint_at_a_connected_face_runs():
+@pytest.mark.parametrize("kind", ["averaging", "rigid"])
+def test_a_ball_joint_at_a_connected_face_runs(kind):
     """A hex8 bar welded to ground carries a pendulum hung from its tip face by a ball
-    joint at the face's averaging connection: it compiles, its frequencies are upper bounds
-    within 1 % of the connected full mesh's (check_reduction), and it runs."""
+    joint at the face's connection (averaging, or rigid with its rotation exact under the
+    Green–Lagrange strain): it compiles, its frequencies are upper bounds within 1 % of the
+    connected full mesh's (check_reduction), and it runs."""
     from flexlink.analyses.reduction_guide import check_reduction
     m = fl.Mechanism("bar_pendulum", gravity=(0.0, 0.0, -9.81))
-    m.add(bar("averaging", Reduction(modes=4, derivatives=2)),
+    m.add(bar(kind, Reduction(modes=4, derivatives=2)),
           fl.WeldJoint(name="root", parent="ground", child="bar"),
           fl.RigidBody(name="bob", mass=2.0, inertia=((0.01, 0, 0), (0, 0.01, 0),
                                                       (0, 0, 0.01)), com=(0.0, 0.0, -0.2)),

@@ -58,7 +58,7 @@ def _link_matrices(mech, name: str):
     # connections over node sets: the full link as the reduction sees it, u = T ũ
     from ..model.reduced_plan import _connection_space, _padded
     n = d * len(x)
-    T, fixed_t, extra = _connection_space(link, x, n, d, nodes, sorted(fixed))
+    T, fixed_t, extra, _ = _connection_space(link, x, n, d, nodes, sorted(fixed))
     K, M = ((T.T @ _padded(A, T.shape[0]) @ T).tocsr() for A in (_padded(K, n),
                                                                  _padded(M, n)))
     bdofs = np.array([d * b + c for b in nodes for c in range(d)] + list(extra), dtype=int)

@@ -139,9 +139,10 @@ class ReducedFamily(LinkFamily):
     section_info: ClassVar[dict] = {}
     dof_outputs: ClassVar[tuple] = ()
 
-    def __init__(self, base: str, n_boundary: int, n_shapes: int):
+    def __init__(self, base: str, n_boundary: int, n_shapes: int, n_rim: int = 0):
         b = FAMILIES[base]
         self.base, self.n_boundary, self.n_shapes = base, n_boundary, n_shapes
+        self.n_rim = n_rim          # ring elements of rigid connections (`reduced_rim`)
         self.dofs_per_node = b.dofs_per_node
         self.dof_names, self.dof_units = b.dof_names, b.dof_units
         self.dof_long_names = b.dof_long_names
@@ -149,13 +150,19 @@ class ReducedFamily(LinkFamily):
         self.dim = b.dim
         if b.dim == 3:          # the spatial invariants (`flexlink.elements.reduced3d`)
             self.Data = reduced3d.ReducedData3D
+        if n_rim:
+            from . import reduced_rim
+            self.Data = (reduced_rim.ReducedRimData3D if b.dim == 3
+                         else reduced_rim.ReducedRimData)
         d = b.dofs_per_node
         self.n_modal_nodes = -(-n_shapes // d)
         self.nodes_per_element = 1 + n_boundary + self.n_modal_nodes
         self.m = n_boundary * d + n_shapes
-        self.name = f"reduced_{base}_{n_boundary}_{n_shapes}"
+        self.name = f"reduced_{base}_{n_boundary}_{n_shapes}" + (f"_rim{n_rim}" if n_rim
+                                                                  else "")
         self.description = (f"reduced link over {base}: {n_boundary} interface nodes, "
-                            f"{n_shapes} mode shapes")
+                            f"{n_shapes} mode shapes" + (f", {n_rim} ring elements of rigid "
+                                                         "connections" if n_rim else ""))
 
     def _q(self, u):
         d = self.dofs_per_node
@@ -169,16 +176,46 @@ class ReducedFamily(LinkFamily):
     def element_data(self, link, x_nodes, conn):
         raise TypeError("reduced link data are made by flexlink.model.reduced_plan")
 
-    def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
+    def constants(self, data):
+        """The base family's constants of the rim's elements (leading axes: links, ring
+        elements), None without rigid connections."""
+        if not self.n_rim:
+            return None
+        el = data.rim.elements
+        lead = jax.tree_util.tree_leaves(el)[0].shape[:2]
+        flat = jax.tree_util.tree_map(lambda a: a.reshape((-1,) + a.shape[2:]), el)
+        const = FAMILIES[self.base].constants(flat)
+        return jax.tree_util.tree_map(lambda a: a.reshape(lead + a.shape[1:]), const)
+
+    def _rim_energy(self, data, const, q):
+        from .reduced_rim import rim_energy
+        base = FAMILIES[self.base]
+        return rim_energy(lambda k, v: base.constant_strain_energy(k, v), const, data.rim, q)
+
+    def _elastic(self, data, const, q, qd, geo):
+        f = elastic_forces(data, q, qd, geometric=geo)
+        if self.n_rim and geo:                # the rim's exact rotation (`reduced_rim`)
+            f = f + jax.grad(lambda x: self._rim_energy(data, const, x))(q)
+        return f
+
+    def forces(self, data, const, R, tw, twr, u, ud, udd, gravity, formulation):
         inertia = reduced3d.inertia_forces if self.dim == 3 else inertia_forces
         f_tw, f_q = formulated_forces(
             lambda a, b, c: inertia(data, R, tw, twr, a, b, c, gravity),
-            lambda a, b, geo: elastic_forces(data, a, b, geometric=geo),
+            lambda a, b, geo: self._elastic(data, const, a, b, geo),
             self._q(u), self._q(ud), self._q(udd), formulation)
         return f_tw, self._pad(f_q)
 
+    def residual(self, data, R, tw, twr, u, ud, udd, gravity, formulation):
+        const = (FAMILIES[self.base].constants(data.rim.elements) if self.n_rim else None)
+        return self.forces(data, const, R, tw, twr, u, ud, udd, gravity, formulation)
+
     def strain_energy(self, data, u, formulation):
-        return strain_energy(data, self._q(u), geometric=formulation != "linear")
+        q, geo = self._q(u), formulation != "linear"
+        e = strain_energy(data, q, geometric=geo)
+        if self.n_rim and geo:
+            e = e + self._rim_energy(data, FAMILIES[self.base].constants(data.rim.elements), q)
+        return e
 
     def kinetic_energy(self, data, R, tw, u, ud):
         J = jnp.asarray(_J)
@@ -209,9 +246,10 @@ class ReducedFamily(LinkFamily):
         return jnp.zeros(self.dim) + 0.0 * xi
 
 
-def reduced_family(base: str, n_boundary: int, n_shapes: int) -> ReducedFamily:
-    """The registered reduced family of this base family and basis shape (made once)."""
-    fam = ReducedFamily(base, n_boundary, n_shapes)
+def reduced_family(base: str, n_boundary: int, n_shapes: int, n_rim: int = 0) -> ReducedFamily:
+    """The registered reduced family of this base family and basis shape, with n_rim ring
+    elements of rigid connections (`flexlink.elements.reduced_rim`) (made once)."""
+    fam = ReducedFamily(base, n_boundary, n_shapes, n_rim)
     if fam.name not in FAMILIES:
         register_family(fam)
     return FAMILIES[fam.name]

@@ -173,6 +173,10 @@ class SolidFamily(LinkFamily):
     def strain_energy(self, data, u, formulation):
         return strain_energy(self.constants(data), u, geometric=formulation != "linear")
 
+    def constant_strain_energy(self, const, u, geometric: bool = True):
+        """One element's strain energy [J] from its constants (the reduced links' rim)."""
+        return strain_energy(const, u, geometric=geometric)
+
     def kinetic_energy(self, data, R, tw, u, ud):
         k = self.constants(data)
         v = rigid_motion_velocity(R, tw, k.Xg + mv(k.Nm, u), mv(k.Nm, ud))

@@ -152,22 +152,3 @@ def elastic_link_values(link, problems: list[Problem], dim: int) -> None:
         meshed_link_values(link, problems, dim)
     else:
         link_values(link, problems, dim)
-
-
-
-def rigid_connections(mech, formulation: str, problems: list[Problem]) -> None:
-    """A rigid (RBE2-like) connection is linear in its rotation (`flexlink.model.connections`):
-    refused with a nonlinear strain model, where it stiffens the link spuriously."""
-    if formulation in ("linear", "rigid"):
-        return
-    for lk in mech.items:
-        kinds = dict(getattr(lk, "connections", None) or ()) if is_meshed(lk) else {}
-        for name, kind in sorted(kinds.items()):
-            if kind == "rigid":
-                problems.append(Problem(lk.name, f"connections: the rigid connection of "
-                                        f"{name!r} is linearized in its rotation, which the "
-                                        f"{formulation!r} formulation's Green–Lagrange strain "
-                                        "turns into a spurious stretch of the set (the link "
-                                        "30-50 % too stiff)", f"use {name} = \"averaging\" "
-                                        "(RBE3-like), or compile with formulation = "
-                                        "\"linear\""))

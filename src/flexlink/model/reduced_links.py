@@ -106,7 +106,9 @@ def reduced_top(mech, link, dim: int) -> ReducedTop:
     data = reduced_data(link, base_family(link, dim), tuple(sorted(nodes)), dim)
     fam = FAMILIES[base_family(link, dim)]
     m = data.K.shape[-1]
-    rfam = reduced_family(fam.name, len(nodes), m - len(nodes) * fam.dofs_per_node)
+    rim = getattr(data, "rim", None)            # rigid connections' ring elements
+    n_rim = 0 if rim is None else int(rim.Phi.shape[1])
+    rfam = reduced_family(fam.name, len(nodes), m - len(nodes) * fam.dofs_per_node, n_rim)
     x, _, _ = full_layout(link, dim)
     return ReducedTop(rfam.name, (0, *sorted(nodes)), rfam.nodes_per_element, len(x))
 

@@ -19,11 +19,13 @@ from ..elements.family import FAMILIES
 from ..elements.reduced import ReducedData, _J
 from ..elements.reduced3d import ReducedData3D
 from ..elements.reduced3d import invariants as invariants_3d
+from ..elements.reduced_rim import ReducedRimData, ReducedRimData3D
 from ..errors import ModelError, Problem
 from ..reduction.craig_bampton import craig_bampton, free_interface
 from ..reduction.fe_import import (given_modes_basis, imported_matrices, invariants_from_mass,
                                    invariants_from_mass_3d)
 from ..reduction.guidance import LOAD_ERROR_LIMIT
+from .rim_plan import build_rim, exact_full_u, rigid_sets, ring_mask
 
 
 class ReductionWarning(UserWarning):
@@ -126,7 +128,7 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     fixed0 = np.array(sorted(fixed_dofs), dtype=int)
     loads = {k: M @ v for k, v in _rigid_fields(x_nodes, n, d).items()}
     # connections over node sets (RBE2/RBE3-like): the reduction runs on ũ, u = T ũ
-    T, fixed, extra = _connection_space(link, x_nodes, n, d, boundary_nodes, fixed0)
+    T, fixed, extra, used = _connection_space(link, x_nodes, n, d, boundary_nodes, fixed0)
     Kt, Mt = (T.T @ _padded(K, T.shape[0]) @ T).tocsr(), (T.T @ _padded(M, T.shape[0]) @ T)
     Mt = Mt.tocsr()
     loads_t = {k: T.T @ _padded_rows(v, T.shape[0]) for k, v in loads.items()}
@@ -152,9 +154,11 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     n_derivatives = settings.derivatives if stiffening else imported_derivatives(link,
                                                                                   settings)
     energy = _energy(fam, data, conn) if stiffening else None
+    # rigid connections' sets move exactly rigidly (`flexlink.elements.reduced_rim`)
+    sets = rigid_sets(used, x_nodes, extra) if stiffening else []
     k_md = len(bdofs) + min(n_derivatives, basis.n_normal)
     if n_derivatives:
-        grad = jax.grad(lambda ut: energy(_full_u(T, n)(ut)))
+        grad = jax.grad(lambda ut: energy(exact_full_u(_full_u(T, n), sets, d)(ut)))
         modes = phi[:, :k_md]               # the constraint modes and the lowest normal modes
         hvv = jax.jit(lambda a, b: jax.jvp(lambda u: jax.jvp(grad, (u,), (a,))[1],
                                            (jnp.zeros(n_t),), (b,))[1])
@@ -168,9 +172,13 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     phi[fixed] = 0.0
     m = phi.shape[1]
     # inertia invariants (the paper's integrals of N^e) and elastic tensors
-    if stiffening:
-        Kr, T3, T4 = energy_tensors(lambda q: energy(jnp.asarray(phi) @ q), m,
-                                    0.01 * np.ptp(x_nodes, axis=0).max() / np.abs(phi).max(0))
+    if stiffening:                   # the ring of rigid sets is evaluated in the time loop
+        ring = ring_mask(conn, sets)
+        off = jax.tree_util.tree_map(lambda a: np.asarray(a)[~ring], data)
+        Kr, T3, T4 = energy_tensors(lambda q: _energy(fam, off, np.asarray(conn)[~ring])(
+            jnp.asarray(phi) @ q), m, 0.01 * np.ptp(x_nodes, axis=0).max() / np.abs(phi).max(0))
+        rim = build_rim(fam, data, conn, phi, sets, bdofs) if sets else None
+        Kr = Kr + rim.K if rim is not None else Kr
     if imported:                  # inertia from M and the node positions, K q from the file
         inv = (invariants_from_mass_3d if fam.dim == 3 else invariants_from_mass)(M, x_nodes,
                                                                                   phi)
@@ -199,7 +207,11 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     for j in range(basis.n_normal):
         Dr[len(bdofs) + j, len(bdofs) + j] += 2.0 * zeta[j] * omega[j]
     data_class = ReducedData3D if fam.dim == 3 else ReducedData
-    out = data_class(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega,
+    extra_fields = {}
+    if stiffening and rim is not None:
+        data_class = ReducedRimData3D if fam.dim == 3 else ReducedRimData
+        extra_fields = {"rim": rim}
+    out = data_class(K=Kr, T3=T3, T4=T4, Dr=Dr, Phi=phi, frequencies=omega, **extra_fields,
                      **{k: np.asarray(v, dtype=float) for k, v in inv.items()})
     return jax.tree_util.tree_map(lambda a: np.asarray(a, dtype=float)[None], out)
 
@@ -243,7 +255,7 @@ def _padded_rows(a, n: int):
 
 
 def _connection_space(link, x_nodes, n: int, d: int, boundary_nodes, fixed):
-    """(T, fixed DOFs of ũ, extra DOFs): the transform u = T ũ of the link's connections used
+    """(T, fixed DOFs of ũ, extra DOFs, the connections used): the transform u = T ũ of the link's connections used
     at its interface (`flexlink.model.connections`; identity without), the DOFs it fixes (the
     dependent ones and those of unused virtual nodes) and the θ_P DOFs it adds."""
     from .connections import connection_transform, connections
@@ -251,9 +263,9 @@ def _connection_space(link, x_nodes, n: int, d: int, boundary_nodes, fixed):
     used = [g for g in groups if g.node in set(boundary_nodes)]
     idle = [d * g.node + c for g in groups if g not in used for c in range(d)]
     if not used:
-        return sp.identity(n, format="csr"), np.union1d(fixed, idle).astype(int), []
+        return sp.identity(n, format="csr"), np.union1d(fixed, idle).astype(int), [], []
     T, dep, extra = connection_transform(x_nodes, n, used, d)
-    return T, np.union1d(np.union1d(fixed, dep), idle).astype(int), list(extra)
+    return T, np.union1d(np.union1d(fixed, dep), idle).astype(int), list(extra), used
 
 
 def _full_u(T, n: int):

@@ -23,8 +23,8 @@ from .controllers import plan_controllers, plan_limits, plan_tool_frames
 from .visual_checks import check_visuals
 from .finite_checks import finite_values
 from .force_plan import force_element_values, plan_force_elements
-from .meshed_plan import (rigid_connections, elastic_link_values, is_meshed, link_family, meshed_fixed_dofs, meshed_layout, meshed_node,
-                          meshed_sets, no_family as _no_family)
+from .meshed_plan import (elastic_link_values, is_meshed, link_family, meshed_fixed_dofs,
+                          meshed_layout, meshed_node, meshed_sets, no_family as _no_family)
 from .model import BodyTop, FamilyTop, JointTop, LinkTop, LoadTop, Topology
 from .names import NameIndex, parse_node
 from .reduced_links import coordinate_name, is_reduced, reduced_fixed, reduced_place, reduced_top
@@ -74,7 +74,6 @@ def check_values(mech: Mechanism, formulation: str, problems: list[Problem]):
     if formulation not in FORMULATIONS:
         problems.append(Problem("model", f"formulation must be one of {FORMULATIONS}, got "
                                 f"{formulation!r}", "choose one of those"))
-    rigid_connections(mech, formulation, problems)
     for b in mech.of_type(RigidBody):
         if not math.isfinite(b.mass) or b.mass < 0:
             problems.append(Problem(b.name, f"mass must be ≥ 0, got {b.mass}",

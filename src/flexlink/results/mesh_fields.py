@@ -165,12 +165,13 @@ def _recovered(model, q_hist, f: int, e: int, node0: int, n_nodes: int, data, co
     base = FAMILIES[fam.base]
     fn = solid_stresses if isinstance(base, SolidFamily) else gauss_stresses
     d = base.dofs_per_node
-    phi = model.p.elements[f].Phi[e]
+    from ..elements.reduced_rim import recovered
+    el = jax.tree_util.tree_map(lambda a: a[e], model.p.elements[f])
     dofs = (d * conn[:, :, None] + np.arange(d)[None, None, :]).reshape(conn.shape[0], -1)
 
     def at_q(q):
         u = nodal_vectors(model, q)[f][node0:node0 + n_nodes].reshape(-1)
-        full = phi @ fam._q(u)
+        full = recovered(el, fam._q(u), geo)          # u = Φ q (rigid sets exact)
         if not stresses:
             return full.reshape(-1, d), jnp.zeros((0,))
         sig = jax.vmap(lambda el, ue: fn(base.constants(el), ue, geometric=geo))(

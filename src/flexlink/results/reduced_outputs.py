@@ -26,10 +26,14 @@ def reduced_coordinates(model: Model, q_hist, link: str) -> np.ndarray:
 
 
 def recovered_displacements(model: Model, q_hist, link: str) -> np.ndarray:
-    """(n_s, n_nodes_full, d) link-frame nodal coordinates of the full link, u = Φ q."""
+    """(n_s, n_nodes_full, d) link-frame nodal coordinates of the full link, u = Φ q (a
+    rigid connection's set at its exact rigid motion under the Green–Lagrange strain)."""
     lk = _link(model, link)
     ft = model.top.families[lk.family]
-    el = model.p.elements[lk.family]
-    phi = np.asarray(el.Phi)[lk.elem0]
-    u = reduced_coordinates(model, q_hist, link) @ phi.T
+    import jax
+    from ..elements.reduced_rim import recovered
+    el = jax.tree_util.tree_map(lambda a: a[lk.elem0], model.p.elements[lk.family])
+    geo = model.top.formulation != "linear"          # rigid connections' sets exact
+    u = np.asarray(jax.vmap(lambda q: recovered(el, q, geo))(
+        reduced_coordinates(model, q_hist, link)))
     return u.reshape(len(u), lk.full_nodes, ft.kernel.dofs_per_node)
