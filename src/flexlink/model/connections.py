@@ -4,7 +4,8 @@ point P, the set's centroid, held by
 
 - ``"rigid"`` (RBE2-like): the set's nodes move rigidly with P, u_i = u_P + θ_P × (x_i − x_P)
   (in the plane θ_P J (x_i − x_P); θ_P extra coordinates of the reduced link, among its
-  shapes), linearized in θ_P: for the linear strain model only (`connection_transform`);
+  shapes), linearized in θ_P here (`connection_transform`; exact under the Green–Lagrange
+  strain through the reduced link's rim, `flexlink.elements.reduced_rim`);
 - ``"averaging"`` (RBE3-like): P moves with the mean of the set's nodes, u_P = Σ w_i u_i
   (equal weights w_i = 1/n), which leaves the set free to deform (the load spread over its
   nodes by the weights).
@@ -62,13 +63,11 @@ def connection_transform(x_nodes, n: int, groups, d: int = 2):
     rotation θ_P of each rigid connection: 1 in the plane, 3 in space) are appended; the
     dependent DOFs' columns are zero (they are removed from ũ: hold them as fixed).
 
-    A rigid connection's rotation is linearized (u_i = u_P + θ × a_i, a_i = x_i − x_P; in the
-    plane θ J a_i): under the Green–Lagrange strain it stretches the set by ½ |θ × a_i|²,
-    which stiffens the link spuriously (measured: the slider-crank rod's deflection 30-50 %
-    low at θ ≈ 0.1), and the second-order correction makes the strain energy a polynomial of
-    degree 8 that a reduced link's quartic tensors cannot carry. So rigid connections are for
-    the linear strain model (`flexlink.model.topology.check_values` refuses them
-    otherwise)."""
+    A rigid connection's rotation is linearized here (u_i = u_P + θ × a_i, a_i = x_i − x_P;
+    in the plane θ J a_i): under the Green–Lagrange strain that would stretch the set by
+    ½ |θ × a_i|² (the slider-crank rod 30-50 % too stiff), so the reduced link moves the set
+    on to its exact rigid motion beyond this transform (`flexlink.elements.reduced_rim`,
+    `flexlink.model.rim_plan`); the linear strain model uses the transform as it is."""
     x = np.asarray(x_nodes, dtype=float)
     if d not in (2, 3) or x.shape[1] != d:
         raise ValueError("connections over node sets are offered for plane and solid meshes "
