@@ -1,8 +1,9 @@
-"""A rigid connection in a model file, as a user writes it (examples/slider_crank_meshed.toml
-with its rod reduced and the slider pinned at the tip edge through `connections = {tip =
-"rigid"}`): `flexlink check` accepts it with the Green–Lagrange strain, `flexlink run` writes
-the rod's recovered mesh fields, and the tip edge in them moves exactly rigidly (its nodes'
-distances kept to round-off while it turns), as the connection says."""
+"""A rigid connection in a model file, as a user writes it (examples/
+slider_crank_connected.toml: the meshed slider-crank rod reduced, the slider pinned at its tip
+edge through `connections = {tip = "rigid"}`): `flexlink check` accepts it with the
+Green–Lagrange strain, `flexlink run` writes the rod's recovered mesh fields, and the tip edge
+in them moves exactly rigidly (its nodes' distances kept to round-off while it turns), as the
+connection says."""
 from itertools import combinations
 from pathlib import Path
 
@@ -12,29 +13,13 @@ from typer.testing import CliRunner
 from flexlink.cli import app
 from flexlink.io.model_file import load_model
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "slider_crank_meshed.toml"
-
-
-def _model_file(tmp_path) -> Path:
-    text = EXAMPLE.read_text()
-    mesh = (EXAMPLE.parent / "meshes" / "slider_crank_rod.msh").as_posix()
-    for old, new in (('"meshes/slider_crank_rod.msh"', f'"{mesh}"'),
-                     ('root = "root"                      # the edge x = 0, clamped to the '
-                      'rod frame', 'root = "root"\nreduction = {modes = 4}\n'
-                      'connections = {tip = "rigid"}'),
-                     ("parent_at = [0.3, 0.0]         # the mesh node at the tip's centre",
-                      'parent_at = "tip"')):
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / "slider_crank_rigid_tip.toml"
-    path.write_text(text)
-    return path
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "slider_crank_connected.toml"
 
 
 def test_a_rigid_tip_edge_runs_and_its_recovered_edge_moves_rigidly(tmp_path):
     import xarray as xr
 
-    path = _model_file(tmp_path)
+    path = EXAMPLE
     r = CliRunner().invoke(app, ["check", str(path)])
     assert r.exit_code == 0, r.output
     out = tmp_path / "run.nc"
