@@ -173,6 +173,10 @@ class SolidFamily(LinkFamily):
     def strain_energy(self, data, u, formulation):
         return strain_energy(self.constants(data), u, geometric=formulation != "linear")
 
+    #: the Green–Lagrange strain of a displacement gradient (the reduced links' projection,
+    #: `flexlink.reduction.projected_energy`)
+    strain_measure = staticmethod(green_lagrange)
+
     def constant_strain_energy(self, const, u, geometric: bool = True):
         """One element's strain energy [J] from its constants (the reduced links' rim)."""
         return strain_energy(const, u, geometric=geometric)

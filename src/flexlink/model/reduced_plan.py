@@ -25,6 +25,7 @@ from ..reduction.craig_bampton import craig_bampton, free_interface
 from ..reduction.fe_import import (given_modes_basis, imported_matrices, invariants_from_mass,
                                    invariants_from_mass_3d)
 from ..reduction.guidance import LOAD_ERROR_LIMIT
+from ..reduction.projected_energy import projected_tensors
 from .rim_plan import build_rim, exact_full_u, rigid_sets, ring_mask
 
 
@@ -175,8 +176,14 @@ def reduce_link(link, fam_name, x_nodes, conn, fixed_dofs, boundary_nodes, setti
     if stiffening:                   # the ring of rigid sets is evaluated in the time loop
         ring = ring_mask(conn, sets)
         off = jax.tree_util.tree_map(lambda a: np.asarray(a)[~ring], data)
-        Kr, T3, T4 = energy_tensors(lambda q: _energy(fam, off, np.asarray(conn)[~ring])(
-            jnp.asarray(phi) @ q), m, 0.01 * np.ptp(x_nodes, axis=0).max() / np.abs(phi).max(0))
+        conn_off = np.asarray(conn)[~ring]
+        if hasattr(fam, "strain_measure"):   # plane stress, solids: over the Gauss points
+            Kr, T3, T4 = projected_tensors(fam.constants(off), fam.strain_measure,
+                                           phi[_element_dofs(conn_off, d)])
+        else:
+            Kr, T3, T4 = energy_tensors(lambda q: _energy(fam, off, conn_off)(
+                jnp.asarray(phi) @ q), m, 0.01 * np.ptp(x_nodes, axis=0).max()
+                / np.abs(phi).max(0))
         rim = build_rim(fam, data, conn, phi, sets, bdofs) if sets else None
         Kr = Kr + rim.K if rim is not None else Kr
     if imported:                  # inertia from M and the node positions, K q from the file
