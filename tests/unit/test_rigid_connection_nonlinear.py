@@ -183,3 +183,42 @@ def test_static_tip_response_equals_the_exact_full_mesh(dim, force):
     vm_lin = np.asarray(e_full.von_mises(el.Phi @ jnp.asarray(q)))
     assert np.abs(vm - vm_ref).max() < 0.03 * vm_ref.max()
     assert np.abs(vm_lin - vm_ref).max() > 0.2 * vm_ref.max()
+
+
+def test_two_rigid_sets_a_hole_and_the_tip_each_rotate_exactly():
+    """The perforated rod of examples/slider_crank_perforated.toml (quad4, 328 nodes) with its
+    middle hole's rim (16 nodes) and its tip edge both rigid: the reduced energy equals the
+    full mesh's with each set rotated by its own angle."""
+    from pathlib import Path
+
+    from flexlink.io.model_file import load_model
+    from flexlink.model.connections import connections
+    from flexlink.model.reduced_plan import _energy
+    ex = Path(__file__).resolve().parents[2] / "examples" / "slider_crank_perforated.toml"
+    mech, _ = load_model(ex)
+    link = mech.item("rod").model_copy(update={
+        "reduction": Reduction(modes=3, derivatives=2),
+        "connections": (("hole_2", "rigid"), ("tip", "rigid"))})
+    x, conn, fixed = full_layout(link, 2)
+    P = sorted(full_node(link, s, 2, [], "a", "parent") for s in ("hole_2", "tip"))
+    base = base_family(link, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        red = reduce_link(link, base, x, conn, fixed, P, link.reduction)
+    el = jax.tree_util.tree_map(lambda a: jnp.asarray(a[0]), red)
+    m = el.K.shape[0]
+    fam = reduced_family(base, 2, m - 4, red.rim.Phi.shape[1])
+    bfam = FAMILIES[base]
+    energy = _energy(bfam, bfam.element_data(link, x, conn), conn)
+    q = np.random.default_rng(0).normal(size=m) * 1e-4 / np.abs(el.Phi).max(0)
+    q[4:6] = 0.2, -0.15                      # the two sets' rotations (after u_P of both)
+    U = (np.asarray(el.Phi) @ q).reshape(-1, 2)
+    by_node = {g.node: g for g in connections(link)}
+    for k, p in enumerate(P):
+        nodes = np.asarray(by_node[p].nodes)
+        arms = x[nodes] - np.asarray(by_node[p].point)
+        R = np.asarray(_rotation(jnp.asarray(q[4 + k:5 + k])))
+        U[nodes] = q[2 * k:2 * k + 2] + arms @ R.T - arms
+    e = fam.strain_energy(el, _reduced_vector(fam, jnp.asarray(q)), "coupled")
+    assert abs(float(e / energy(jnp.asarray(U.reshape(-1)))) - 1.0) < 1e-10
+    assert red.rim.Phi.shape[1] > 16                  # the ring: both sets' elements
