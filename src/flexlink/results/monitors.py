@@ -20,6 +20,8 @@ Checks (`Monitors` sets their thresholds; None switches one off):
   from a law linear in the engineering strain by 10 %)) or a limit;
 * ``stress`` — the peak fibre stress against the link's `ElasticLink.yield_strength` or a
   limit in Pa (links without fibre stresses are skipped);
+* a full meshed link's ``strain`` and ``stress`` from its von Mises stress (its equivalent
+  strain σ_vm/E; `flexlink.results.mesh_monitors`);
 * ``joint_limit`` and ``effort`` — joint coordinates outside their limits, controller and
   drive torques beyond the joints' effort limits (`flexlink.results.limit_monitors`);
 * ``energy`` and ``numerical_dissipation`` — the energy balance
@@ -393,6 +395,9 @@ def check_validity(sol, monitors: Monitors | None = None) -> Validity:
         found += strain_warnings(sol, monitors.strain, stresses)
     if monitors.stress is not None:
         found += stress_warnings(sol, monitors.stress, stresses)
+    if model.top.links:                      # full meshed links: von Mises (`mesh_monitors`)
+        from .mesh_monitors import mesh_warnings
+        found += mesh_warnings(sol, monitors.strain, monitors.stress)
     from .limit_monitors import effort_warnings, joint_limit_warnings
     if monitors.joint_limit is not None:
         found += joint_limit_warnings(sol)
