@@ -154,9 +154,9 @@ class ValidityWarning:
     """One finding of a validity monitor.
 
     check: the monitor ('elastic_rotation', 'strain', 'stress', 'energy',
-    'numerical_dissipation', 'joint_limit', 'effort'); item: the model item (a link or joint name, or the model name for the
-    energy balance); time [s] of the peak; value and limit (in `unit`); message: what was
-    found; remedy: what to do.
+    'numerical_dissipation', 'joint_limit', 'effort'); item: the model item (a link or joint
+    name, or the model name for the energy balance); time [s] of the peak; value and limit
+    (in `unit`); message: what was found; remedy: what to do.
     """
 
     check: str
