@@ -92,13 +92,15 @@ class Monitors(BaseModel):
         "moderate_rotation, none for the others) or false (off)")
     strain: float | Literal["family"] | None = _key(
         "family", unit="-", allowed="> 0, \"family\" or false", type_text="number, string or "
-        "false", doc="the largest |axial strain|: a limit (0.01 = 1 %), \"family\" (the range "
-        "of the family's strain measure: 1 % for moderate_rotation, 20 % for the others) or "
-        "false (off)")
+        "false", doc="the largest |axial strain| (a full meshed link: its von Mises stress / "
+        "E): a limit (0.01 = 1 %), \"family\" (the range of the family's strain measure: 1 % "
+        "for moderate_rotation and the plane-stress and solid elements, 20 % for the others) "
+        "or false (off)")
     stress: float | Literal["yield"] | None = _key(
         "yield", unit="Pa", allowed="> 0, \"yield\" or false", type_text="number, string or "
-        "false", doc="the largest fibre stress: a limit for every link, \"yield\" (each link's "
-        "yield_strength; links without one are not checked) or false (off)")
+        "false", doc="the largest fibre stress (a full meshed link: von Mises): a limit for "
+        "every link, \"yield\" (each link's yield_strength; links without one are not "
+        "checked) or false (off)")
     energy: float | None = _key(0.01, unit="-", allowed="> 0 or false", type_text="number or "
                                "false", doc="the largest energy not explained by the work of "
                                "drives and loads and the damping, as a fraction of the energy "
