@@ -16,8 +16,11 @@ from flexlink.model.meshed_plan import meshed_layout, meshed_positions
 from flexlink.model.reduced_plan import _element_dofs, _energy, energy_tensors
 from flexlink.reduction.projected_energy import projected_tensors
 
-CASES = [("quad4", dict(remedy="incompatible")), ("quad4", dict(remedy="none")),
-         ("quad8", {}), ("tri6", {}), ("hex8", {}), ("tet10", {})]
+_SLOW = pytest.mark.slow             # the other families: the same code path, in the slow run
+CASES = [("quad4", dict(remedy="incompatible")), pytest.param("quad4", dict(remedy="none"),
+                                                              marks=_SLOW),
+         ("quad8", {}), pytest.param("tri6", {}, marks=_SLOW), ("hex8", {}),
+         pytest.param("tet10", {}, marks=_SLOW)]
 
 
 def _link(kind, extra):
@@ -29,8 +32,8 @@ def _link(kind, extra):
                          density=7870.0, **extra)
 
 
-@pytest.mark.parametrize("kind, extra", CASES, ids=[f"{k}{e.get('remedy', '')}"
-                                                    for k, e in CASES])
+@pytest.mark.parametrize("kind, extra", CASES, ids=["quad4_qm6", "quad4_full", "quad8", "tri6",
+                                                    "hex8", "tet10"])
 def test_gauss_point_tensors_equal_the_hessian_tensors(kind, extra):
     link = _link(kind, extra)
     _, conn, _ = meshed_layout(link)

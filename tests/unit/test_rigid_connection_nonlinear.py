@@ -136,8 +136,9 @@ def _newton(energy, force, steps=10):
     return z
 
 
-@pytest.mark.parametrize("dim, force", [(2, (0.0, 2000.0)), (2, (-5000.0, 1000.0)),
-                                        (3, (0.0, 5000.0, 5000.0))])
+@pytest.mark.parametrize("dim, force", [
+    (2, (0.0, 2000.0)), (2, (-5000.0, 1000.0)),
+    pytest.param(3, (0.0, 5000.0, 5000.0), marks=pytest.mark.slow)])   # Newton on 400 DOFs
 def test_static_tip_response_equals_the_exact_full_mesh(dim, force):
     """A tip force at P (θ ≈ 0.1 rad): the reduced link (3 modes, derivatives of 2) against
     the full mesh with the set rotated exactly, solved over all its DOFs; the linearized
