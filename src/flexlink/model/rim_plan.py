@@ -5,6 +5,7 @@ a rigid connection's set), the exact rigid motion of the sets over the reduction
 """
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -68,20 +69,16 @@ def build_rim(fam, data, conn, phi, sets, bdofs) -> Rim:
     arms = np.zeros((n_r, k, d))
     sel = np.zeros((n_r, k, n_rot, m))
     col = {int(b): j for j, b in enumerate(bdofs)}
-    for nodes, a, th in sets:                  # a node of two sets: the last one (as T)
-        where = {int(i): a_i for i, a_i in zip(nodes, a)}
-        for e in range(n_r):
-            for j, node in enumerate(rconn[e]):
-                if int(node) in where:
-                    arms[e, j] = where[int(node)]
-                    sel[e, j] = 0.0
-                    for c, dof in enumerate(th):
-                        sel[e, j, c, col[int(dof)]] = 1.0
+    for nodes, a, th in sets:                  # the sets are disjoint (the link's checks)
+        for i, a_i in zip(nodes, a):
+            e, j = np.nonzero(rconn == int(i))
+            arms[e, j] = a_i
+            for c, dof in enumerate(th):
+                sel[e, j, c, col[int(dof)]] = 1.0
     elements = jax.tree_util.tree_map(lambda a: np.asarray(a)[mask], data)
     rim = Rim(elements=elements, Phi=phi[edofs], arms=arms, Sel=sel, K=np.zeros((m, m)),
               dofs=edofs.astype(float))
     const = fam.constants(jax.tree_util.tree_map(jnp.asarray, elements))
-    K = np.asarray(jax.jit(jax.hessian(lambda q: rim_energy(
-        lambda c, v: fam.constant_strain_energy(c, v), const, rim, q)))(jnp.zeros(m)))
-    return Rim(elements=elements, Phi=phi[edofs], arms=arms, Sel=sel, K=0.5 * (K + K.T),
-               dofs=edofs.astype(float))
+    K = np.asarray(jax.jit(jax.hessian(lambda q: rim_energy(       # the ring's linear part
+        fam.constant_strain_energy, const, rim, q)))(jnp.zeros(m)))
+    return eqx.tree_at(lambda r: r.K, rim, 0.5 * (K + K.T))
